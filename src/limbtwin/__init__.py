@@ -1,0 +1,38 @@
+"""limbtwin: design legs that move and load the body exactly like the healthy leg."""
+
+from limbtwin._toml import FileFormatError
+from limbtwin.coefficients import (
+    COEFFICIENT_NAMES,
+    FULL,
+    KINEMATIC,
+    Coefficients,
+    coefficient_values,
+    coefficient_vector,
+)
+from limbtwin.leg import PARAMETER_NAMES, Leg, LegError, read_leg
+from limbtwin.model import (
+    STANDARD_GRAVITY,
+    DynamicsModel,
+    coefficient_model,
+    physical_model,
+)
+
+__version__ = "0.1.0"
+
+__all__ = [
+    "COEFFICIENT_NAMES",
+    "FULL",
+    "KINEMATIC",
+    "PARAMETER_NAMES",
+    "STANDARD_GRAVITY",
+    "Coefficients",
+    "DynamicsModel",
+    "FileFormatError",
+    "Leg",
+    "LegError",
+    "coefficient_model",
+    "coefficient_values",
+    "coefficient_vector",
+    "physical_model",
+    "read_leg",
+]

@@ -1,0 +1,171 @@
+"""The eight biomechanical coefficients (DESIGN.md §2), written once for every number type.
+
+:func:`coefficient_values` accepts a :class:`~limbtwin.leg.Leg`, a length-10 parameter
+vector (list, numpy array with the parameters on the last axis, or a CasADi SX/MX column) and
+returns the eight coefficients as expressions of the same kind, so the optimiser, the
+simulator and the tests share one implementation.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Iterable, Sequence
+from dataclasses import astuple, dataclass, fields
+
+import casadi as ca
+import numpy as np
+
+from limbtwin.leg import PARAMETER_NAMES, Leg
+
+COEFFICIENT_NAMES: tuple[str, ...] = ("a", "b", "d", "e", "f", "h", "k", "s")
+"""Canonical coefficient order (the order of every coefficient vector)."""
+
+KINEMATIC: tuple[str, ...] = ("a", "b", "d", "e", "f", "h")
+"""Equal kinematic coefficients => identical motion, impacts included."""
+
+FULL: tuple[str, ...] = COEFFICIENT_NAMES
+"""Equal full set => identical motion and identical hip and knee forces."""
+
+NAMED_SETS: dict[str, tuple[str, ...]] = {"kinematic": KINEMATIC, "full": FULL}
+
+DESCRIPTIONS: dict[str, str] = {
+    "a": "shank second moment about the knee (kg m^2)",
+    "b": "shank first moment about the knee times thigh length (kg m^2)",
+    "d": "shank first moment about the knee (kg m)",
+    "e": "first moment of the straight leg about the hip (kg m)",
+    "f": "thigh second moment about the hip plus shank mass at the knee (kg m^2)",
+    "h": "leg length l1 + l2 (m)",
+    "k": "total mass (kg)",
+    "s": "shank mass (kg)",
+}
+
+
+def _unpack(params) -> list:
+    """The ten parameters of ``params`` as a list, keeping the number type."""
+    if isinstance(params, Leg):
+        return [getattr(params, n) for n in PARAMETER_NAMES]
+    if isinstance(params, (ca.SX, ca.MX, ca.DM)):
+        if params.numel() != len(PARAMETER_NAMES):
+            raise ValueError(f"a parameter vector needs 10 entries, got {params.numel()}")
+        return [params[i] for i in range(len(PARAMETER_NAMES))]
+    if isinstance(params, np.ndarray):
+        if params.shape[-1] != len(PARAMETER_NAMES):
+            raise ValueError(f"parameters must lie on the last axis (size 10), got {params.shape}")
+        return [params[..., i] for i in range(len(PARAMETER_NAMES))]
+    values = list(params)
+    if len(values) != len(PARAMETER_NAMES):
+        raise ValueError(f"a parameter vector needs 10 entries, got {len(values)}")
+    return values
+
+
+def coefficient_values(params) -> dict[str, object]:
+    """The eight coefficients of ``params`` as a name -> expression dict (same number type)."""
+    m1a, l1a, m1b, l1b, l1, m2a, l2a, m2b, l2b, l2 = _unpack(params)
+    s = m2a + m2b
+    d = m2a * l2a + m2b * (l2a + l2b)
+    a = m2a * l2a**2 + m2b * (l2a + l2b) ** 2
+    return {
+        "a": a,
+        "b": d * l1,
+        "d": d,
+        "e": m1a * l1a + m1b * (l1a + l1b) + s * l1,
+        "f": m1a * l1a**2 + m1b * (l1a + l1b) ** 2 + s * l1**2,
+        "h": l1 + l2,
+        "k": m1a + m1b + s,
+        "s": s,
+    }
+
+
+def coefficient_vector(params, names: Sequence[str] = COEFFICIENT_NAMES):
+    """The chosen coefficients stacked: a CasADi column for symbols, else a numpy array
+    with the coefficients on the last axis."""
+    names = validate_names(names)
+    values = coefficient_values(params)
+    chosen = [values[n] for n in names]
+    if any(isinstance(v, (ca.SX, ca.MX)) for v in chosen):
+        return ca.vertcat(*chosen)
+    if any(isinstance(v, ca.DM) for v in chosen):
+        return np.array([float(v) for v in chosen])
+    return np.stack(np.broadcast_arrays(*[np.asarray(v, dtype=float) for v in chosen]), axis=-1)
+
+
+def validate_names(names: str | Iterable[str]) -> tuple[str, ...]:
+    """Resolve ``"kinematic"``, ``"full"`` or a list of coefficient names; reject unknown ones."""
+    if isinstance(names, str):
+        if names in NAMED_SETS:
+            return NAMED_SETS[names]
+        raise ValueError(
+            f"unknown coefficient set {names!r}: use 'kinematic', 'full' or a list of "
+            f"names from {', '.join(COEFFICIENT_NAMES)}"
+        )
+    result = tuple(names)
+    if not result:
+        raise ValueError("the coefficient list is empty: name at least one of a, b, d, e, f, h, k, s")
+    for n in result:
+        if n not in COEFFICIENT_NAMES:
+            raise ValueError(
+                f"unknown coefficient {n!r}: the coefficients are {', '.join(COEFFICIENT_NAMES)}"
+            )
+    if len(set(result)) != len(result):
+        raise ValueError(f"coefficient list {list(result)} names a coefficient twice")
+    return tuple(n for n in COEFFICIENT_NAMES if n in result)
+
+
+@dataclass(frozen=True, slots=True)
+class Coefficients:
+    """The eight biomechanical coefficients of one leg (SI units)."""
+
+    a: float
+    b: float
+    d: float
+    e: float
+    f: float
+    h: float
+    k: float
+    s: float
+
+    @classmethod
+    def of(cls, leg: Leg) -> Coefficients:
+        values = coefficient_values(leg)
+        return cls(**{n: float(values[n]) for n in COEFFICIENT_NAMES})
+
+    @classmethod
+    def from_vector(cls, vector) -> Coefficients:
+        values = np.asarray(vector, dtype=float).ravel()
+        if values.size != len(COEFFICIENT_NAMES):
+            raise ValueError(f"a coefficient vector needs 8 values, got {values.size}")
+        return cls(*values.tolist())
+
+    def to_vector(self, names: Sequence[str] = COEFFICIENT_NAMES) -> np.ndarray:
+        return np.array([getattr(self, n) for n in validate_names(names)], dtype=float)
+
+    def to_dict(self) -> dict[str, float]:
+        return {f.name: getattr(self, f.name) for f in fields(self)}
+
+    def __getitem__(self, name: str) -> float:
+        if name not in COEFFICIENT_NAMES:
+            raise KeyError(name)
+        return getattr(self, name)
+
+    def __iter__(self):
+        return iter(astuple(self))
+
+    def relative_residuals(
+        self, other: Coefficients, names: Sequence[str] = COEFFICIENT_NAMES
+    ) -> dict[str, float]:
+        """``|other - self| / |self|`` per coefficient (absolute where ``self`` is 0)."""
+        result = {}
+        for n in validate_names(names):
+            ref = getattr(self, n)
+            diff = abs(getattr(other, n) - ref)
+            result[n] = diff / abs(ref) if ref != 0 else diff
+        return result
+
+    def max_relative_residual(
+        self, other: Coefficients, names: Sequence[str] = COEFFICIENT_NAMES
+    ) -> float:
+        return max(self.relative_residuals(other, names).values())
+
+    def matches(
+        self, other: Coefficients, names: Sequence[str] = COEFFICIENT_NAMES, rtol: float = 1e-9
+    ) -> bool:
+        return self.max_relative_residual(other, names) <= rtol

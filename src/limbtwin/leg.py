@@ -1,0 +1,175 @@
+"""The leg: a double pendulum with two point masses per link, ten physical parameters.
+
+Conventions (DESIGN.md §1): hip hinge at the origin, x forward, y up.  Thigh masses sit at
+``l1a`` and ``l1a + l1b`` from the hip; shank masses at ``l2a`` and ``l2a + l2b`` from the
+knee; ``l1`` and ``l2`` are the link lengths.  Units: kg and m.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, replace
+from pathlib import Path
+
+import numpy as np
+
+from limbtwin._toml import FileFormatError, read_toml, write_toml
+
+PARAMETER_NAMES: tuple[str, ...] = (
+    "m1a", "l1a", "m1b", "l1b", "l1", "m2a", "l2a", "m2b", "l2b", "l2",
+)  # fmt: skip
+"""The ten parameters in their canonical order (the order of every parameter vector)."""
+
+MASS_NAMES: tuple[str, ...] = ("m1a", "m1b", "m2a", "m2b")
+LENGTH_NAMES: tuple[str, ...] = ("l1a", "l1b", "l1", "l2a", "l2b", "l2")
+
+PLACEMENT_TOLERANCE = 1e-9
+"""Relative slack allowed in ``l1a + l1b <= l1`` so that optimiser output on the bound passes."""
+
+
+class LegError(ValueError):
+    """A leg parameter breaks a physical rule.  ``parameter`` names it, ``rule`` states it."""
+
+    def __init__(self, parameter: str, rule: str, value: float | None = None):
+        self.parameter = parameter
+        self.rule = rule
+        self.value = value
+        got = "" if value is None else f" (got {value!r})"
+        super().__init__(f"{parameter}: {rule}{got}")
+
+
+@dataclass(frozen=True, slots=True)
+class Leg:
+    """Ten physical parameters of a two-link, four-point-mass leg (kg, m).
+
+    Construction validates physical realisability and raises :class:`LegError`
+    naming the offending parameter and the rule it breaks.
+    """
+
+    m1a: float
+    l1a: float
+    m1b: float
+    l1b: float
+    l1: float
+    m2a: float
+    l2a: float
+    m2b: float
+    l2b: float
+    l2: float
+
+    def __post_init__(self) -> None:
+        for name in PARAMETER_NAMES:
+            raw = getattr(self, name)
+            if isinstance(raw, bool) or not isinstance(raw, (int, float, np.floating, np.integer)):
+                raise LegError(name, "must be a number", raw)
+            value = float(raw)
+            object.__setattr__(self, name, value)
+            if not math.isfinite(value):
+                raise LegError(name, "must be finite", value)
+            if value < 0:
+                kind = "mass" if name in MASS_NAMES else "length"
+                raise LegError(name, f"a {kind} must be >= 0", value)
+        for link in ("l1", "l2"):
+            if getattr(self, link) == 0:
+                raise LegError(link, "link length must be > 0", 0.0)
+        for a, b, link in (("l1a", "l1b", "l1"), ("l2a", "l2b", "l2")):
+            total, length = getattr(self, a) + getattr(self, b), getattr(self, link)
+            if total > length * (1 + PLACEMENT_TOLERANCE):
+                raise LegError(
+                    f"{a} + {b}",
+                    f"the outer mass must lie on the link: {a} + {b} <= {link} = {length:g}",
+                    total,
+                )
+
+    # -- conversions -------------------------------------------------------------------
+    @classmethod
+    def from_vector(cls, vector) -> Leg:
+        """Build from a length-10 sequence in :data:`PARAMETER_NAMES` order."""
+        values = np.asarray(vector, dtype=float).ravel()
+        if values.size != len(PARAMETER_NAMES):
+            raise ValueError(f"a leg vector needs {len(PARAMETER_NAMES)} values, got {values.size}")
+        return cls(**dict(zip(PARAMETER_NAMES, values.tolist(), strict=True)))
+
+    def to_vector(self) -> np.ndarray:
+        """The parameters as a float array in :data:`PARAMETER_NAMES` order."""
+        return np.array([getattr(self, n) for n in PARAMETER_NAMES], dtype=float)
+
+    @classmethod
+    def from_mapping(cls, table: Mapping, *, where: str = "leg") -> Leg:
+        """Build from a mapping with exactly the ten keys; ``where`` names it in errors."""
+        if not isinstance(table, Mapping):
+            raise FileFormatError(where, f"must be a table of the ten parameters {PARAMETER_NAMES}")
+        unknown = sorted(set(table) - set(PARAMETER_NAMES))
+        if unknown:
+            raise FileFormatError(
+                f"{where}.{unknown[0]}",
+                f"unknown parameter; the parameters are {', '.join(PARAMETER_NAMES)}",
+            )
+        missing = [n for n in PARAMETER_NAMES if n not in table]
+        if missing:
+            raise FileFormatError(f"{where}.{missing[0]}", "missing; every leg needs all ten")
+        try:
+            return cls(**{n: table[n] for n in PARAMETER_NAMES})
+        except LegError as err:
+            raise FileFormatError(f"{where}.{err.parameter}", str(err)) from err
+
+    def to_dict(self) -> dict[str, float]:
+        return asdict(self)
+
+    def replace(self, **changes: float) -> Leg:
+        return replace(self, **changes)
+
+    # -- files -------------------------------------------------------------------------
+    @classmethod
+    def from_toml(cls, path: str | Path) -> Leg:
+        """Read a leg file: a ``[leg]`` table of the ten parameters (optional top-level ``name``).
+
+        Raises :class:`FileFormatError` naming the file and key for any problem.
+        """
+        path = Path(path)
+        document = read_toml(path)
+        try:
+            extra = sorted(set(document) - {"leg", "name", "description"})
+            if extra:
+                raise FileFormatError(extra[0], "unknown key in a leg file (expected [leg], name)")
+            if "leg" not in document:
+                raise FileFormatError("leg", "missing [leg] table of the ten parameters")
+            return cls.from_mapping(document["leg"], where="leg")
+        except FileFormatError as err:
+            raise err.in_file(path) from None
+
+    def to_toml(self, path: str | Path, *, name: str | None = None) -> None:
+        """Write this leg as a leg file (atomically)."""
+        document: dict = {}
+        if name is not None:
+            document["name"] = name
+        document["leg"] = self.to_dict()
+        write_toml(path, document)
+
+    # -- derived quantities --------------------------------------------------------------
+    @property
+    def total_mass(self) -> float:
+        return self.m1a + self.m1b + self.m2a + self.m2b
+
+    @property
+    def thigh_mass(self) -> float:
+        return self.m1a + self.m1b
+
+    @property
+    def shank_mass(self) -> float:
+        return self.m2a + self.m2b
+
+
+def read_leg(path: str | Path) -> Leg:
+    """Read the leg of a leg file (``[leg]``) or of a problem file (its ``[reference]``)."""
+    path = Path(path)
+    document = read_toml(path)
+    if "leg" in document:
+        return Leg.from_toml(path)
+    if "reference" in document:
+        try:
+            return Leg.from_mapping(document["reference"], where="reference")
+        except FileFormatError as err:
+            raise err.in_file(path) from None
+    raise FileFormatError("leg", "no [leg] table (leg file) or [reference] table (problem file)").in_file(path)

@@ -1,0 +1,272 @@
+"""Leg dynamics as CasADi Functions, in two independent forms.
+
+* :func:`coefficient_model` writes the equations of DESIGN.md §3 in the eight coefficients.
+  The optimiser and the analysis use it.
+* :func:`physical_model` forms the point-mass kinetic and potential energy from the ten
+  parameters and differentiates them (Lagrange); joint forces come from Newton's law on the
+  point-mass accelerations.  The simulator integrates this one, so that "equal coefficients
+  give equal motion and loads" is a falsifiable check rather than a tautology (DESIGN.md §4).
+
+Both forms expose the same Functions with the same signature convention::
+
+    q = [theta1, theta2]   (hip angle, knee flexion; rad)
+    v = [omega1, omega2]   (their rates; rad/s)
+    p = the form's parameter vector: 8 coefficients (a b d e f h k s) or 10 parameters
+    g = gravitational acceleration (m/s^2)
+
+Everything mode-dependent (knee stop, wall) is assembled once, generically, from the
+form's mass matrix, bias vector and foot kinematics.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+
+from limbtwin.coefficients import COEFFICIENT_NAMES
+from limbtwin.impacts import impact_expressions
+from limbtwin.leg import PARAMETER_NAMES
+
+STANDARD_GRAVITY = 9.81
+
+
+@dataclass(frozen=True)
+class DynamicsModel:
+    """A set of CasADi Functions describing one dynamics form (see module docstring).
+
+    Attributes (inputs -> outputs)
+    ------------------------------
+    mass_matrix(q, p) -> M (2x2)
+    bias(q, v, p, g) -> h (2): ``M qdd + h = Q`` with Q the generalised contact forces
+    free_acceleration(q, v, p, g) -> qdd (2), knee free, no wall
+    locked_acceleration(q, v, p, g) -> qdd (2), knee held at its stop (qdd2 = 0)
+    knee_stop_force(q, v, p, g) -> Q2, the stop's generalised force in the locked mode
+        (>= 0 while it holds the knee; negative means it would have to pull: unlock)
+    unlock_indicator(q, p, g) -> free-knee flexion acceleration at theta2 = omega2 = 0;
+        positive means the knee opens
+    knee_lock_map(q, v, p) -> v+ (plastic knee lock, hip angular momentum conserved)
+    wall_impact_rigid(q, v, p, eps) -> (v+, P_wall, P_knee): knee held rigid (bilateral)
+    wall_impact_free(q, v, p, eps) -> (v+, P_wall, P_knee): knee stop one-sided (restitution
+        0, in contact when theta2 <= 1e-12): the two-contact complementarity problem
+    foot_position(q, p) -> r_f (2)
+    foot_jacobian(q, p) -> J (2x2), d r_f = J dq
+    foot_bias_acceleration(q, v, p) -> Jdot v (2)
+    energy(q, v, p, g) -> kinetic + potential energy (potential zero at the hip height)
+    hip_angular_momentum(q, v, p) -> angular momentum about the hip
+    joint_forces(q, v, qdd, p, g, f_wall) -> (F_hip, F_knee) world frame, f_wall the force
+        of the wall on the foot (2); F_hip acts from the support on the thigh, F_knee from
+        the thigh on the shank
+    link_frames(q) -> (u1, t1, u2, t2): radial (along the link, away from its proximal
+        joint) and tangential (direction of increasing absolute link angle) unit vectors
+    """
+
+    form: str
+    parameter_names: tuple[str, ...]
+    mass_matrix: ca.Function
+    bias: ca.Function
+    free_acceleration: ca.Function
+    locked_acceleration: ca.Function
+    knee_stop_force: ca.Function
+    unlock_indicator: ca.Function
+    knee_lock_map: ca.Function
+    wall_impact_rigid: ca.Function
+    wall_impact_free: ca.Function
+    foot_position: ca.Function
+    foot_jacobian: ca.Function
+    foot_bias_acceleration: ca.Function
+    energy: ca.Function
+    hip_angular_momentum: ca.Function
+    joint_forces: ca.Function
+    link_frames: ca.Function
+
+
+KNEE_CONTACT_TOLERANCE = 1e-12
+
+
+def _link_vectors(q):
+    theta1, theta2 = q[0], q[1]
+    phi = theta1 - theta2
+    u1 = ca.vertcat(ca.sin(theta1), -ca.cos(theta1))
+    t1 = ca.vertcat(ca.cos(theta1), ca.sin(theta1))
+    u2 = ca.vertcat(ca.sin(phi), -ca.cos(phi))
+    t2 = ca.vertcat(ca.cos(phi), ca.sin(phi))
+    return u1, t1, u2, t2
+
+
+def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_forces, energy):
+    """Build every Function of a form from its primitive expressions (all SX)."""
+    eps = ca.SX.sym("eps")
+
+    free_qdd = ca.solve(M, -h)
+
+    # Knee held at the stop: qdd2 = 0, the stop supplies Q2 on the knee coordinate.
+    locked_qdd1 = -h[0] / M[0, 0]
+    stop_force = M[1, 0] * locked_qdd1 + h[1]
+
+    # Free-knee flexion acceleration at theta2 = omega2 = 0 (theta1, omega1 kept).
+    # omega1 drops out at the stop (its terms carry sin theta2 = 0), so the indicator needs
+    # no velocity input: substitute all rates by zero.
+    indicator = ca.substitute(free_qdd[1], ca.vertcat(q, v), ca.vertcat(q[0], 0, 0, 0))
+
+    J = ca.jacobian(foot, q)
+    J_dot_v = ca.mtimes(ca.jacobian(ca.mtimes(J, v), q), v)
+    u1, t1, u2, t2 = _link_vectors(q)
+
+    momentum = ca.mtimes(M[0, :], v)  # generalised momentum of theta1 = H about the hip
+
+    knee_row = ca.horzcat(0, 1)
+    wall_row = -J[0, :]  # the wall gap lambda - x_f opens as x_f decreases
+    knee_closed = q[1] <= KNEE_CONTACT_TOLERANCE
+
+    rigid_v, rigid_P = impact_expressions(
+        M, [wall_row, knee_row], v, [eps, ca.SX(0)], [ca.SX(1), ca.SX(1)], [False, True]
+    )
+    free_v, free_P = impact_expressions(
+        M, [wall_row, knee_row], v, [eps, ca.SX(0)], [ca.SX(1), knee_closed], [False, False]
+    )
+
+    # Plastic lock of the knee alone: only the knee row, bilateral.
+    lock_v, _ = impact_expressions(M, [knee_row], v, [ca.SX(0)], [ca.SX(1)], [True])
+
+    def fn(name, inputs, names_in, outputs, names_out):
+        return ca.Function(name, inputs, outputs, names_in, names_out)
+
+    return DynamicsModel(
+        form=form,
+        parameter_names=parameter_names,
+        mass_matrix=fn("mass_matrix", [q, p], ["q", "p"], [M], ["M"]),
+        bias=fn("bias", [q, v, p, g], ["q", "v", "p", "g"], [h], ["h"]),
+        free_acceleration=fn(
+            "free_acceleration", [q, v, p, g], ["q", "v", "p", "g"], [free_qdd], ["qdd"]
+        ),
+        locked_acceleration=fn(
+            "locked_acceleration", [q, v, p, g], ["q", "v", "p", "g"],
+            [ca.vertcat(locked_qdd1, 0)], ["qdd"],
+        ),  # fmt: skip
+        knee_stop_force=fn(
+            "knee_stop_force", [q, v, p, g], ["q", "v", "p", "g"], [stop_force], ["Q2"]
+        ),
+        unlock_indicator=fn(
+            "unlock_indicator", [q, p, g], ["q", "p", "g"], [indicator], ["qdd2_free"]
+        ),
+        knee_lock_map=fn("knee_lock_map", [q, v, p], ["q", "v", "p"], [lock_v], ["v_plus"]),
+        wall_impact_rigid=fn(
+            "wall_impact_rigid", [q, v, p, eps], ["q", "v", "p", "eps"],
+            [rigid_v, rigid_P[0], rigid_P[1]], ["v_plus", "P_wall", "P_knee"],
+        ),  # fmt: skip
+        wall_impact_free=fn(
+            "wall_impact_free", [q, v, p, eps], ["q", "v", "p", "eps"],
+            [free_v, free_P[0], free_P[1]], ["v_plus", "P_wall", "P_knee"],
+        ),  # fmt: skip
+        foot_position=fn("foot_position", [q, p], ["q", "p"], [foot], ["r_f"]),
+        foot_jacobian=fn("foot_jacobian", [q, p], ["q", "p"], [J], ["J"]),
+        foot_bias_acceleration=fn(
+            "foot_bias_acceleration", [q, v, p], ["q", "v", "p"], [J_dot_v], ["Jdot_v"]
+        ),
+        energy=fn("energy", [q, v, p, g], ["q", "v", "p", "g"], [energy], ["E"]),
+        hip_angular_momentum=fn(
+            "hip_angular_momentum", [q, v, p], ["q", "v", "p"], [momentum], ["H_hip"]
+        ),
+        joint_forces=fn(
+            "joint_forces", [q, v, qdd, p, g, f_wall], ["q", "v", "qdd", "p", "g", "f_wall"],
+            list(joint_forces), ["F_hip", "F_knee"],
+        ),  # fmt: skip
+        link_frames=fn("link_frames", [q], ["q"], [u1, t1, u2, t2], ["u1", "t1", "u2", "t2"]),
+    )
+
+
+def _symbols(parameter_count):
+    q = ca.SX.sym("q", 2)
+    v = ca.SX.sym("v", 2)
+    qdd = ca.SX.sym("qdd", 2)
+    p = ca.SX.sym("p", parameter_count)
+    g = ca.SX.sym("g")
+    f_wall = ca.SX.sym("f_wall", 2)
+    return q, v, qdd, p, g, f_wall
+
+
+def _absolute_acceleration(q, v, qdd):
+    """Accelerations of the two link unit vectors: (d2/dt2 u1, d2/dt2 u2)."""
+    u1, t1, u2, t2 = _link_vectors(q)
+    phi_dot = v[0] - v[1]
+    phi_ddot = qdd[0] - qdd[1]
+    return qdd[0] * t1 - v[0] ** 2 * u1, phi_ddot * t2 - phi_dot**2 * u2
+
+
+@cache
+def coefficient_model() -> DynamicsModel:
+    """The dynamics written in the eight coefficients (DESIGN.md §3)."""
+    q, v, qdd, p, g, f_wall = _symbols(len(COEFFICIENT_NAMES))
+    a, b, d, e, f, h_len, k, s = (p[i] for i in range(8))
+    theta1, theta2 = q[0], q[1]
+    w1, w2 = v[0], v[1]
+    c2, s2 = ca.cos(theta2), ca.sin(theta2)
+    M = ca.blockcat([[f + a + 2 * b * c2, -(a + b * c2)], [-(a + b * c2), a]])
+    h = ca.vertcat(
+        -b * s2 * (2 * w1 * w2 - w2**2) + g * (e * ca.sin(theta1) + d * ca.sin(theta1 - theta2)),
+        b * s2 * w1**2 - g * d * ca.sin(theta1 - theta2),
+    )
+    l1 = b / d
+    l2 = h_len - l1
+    u1, _, u2, _ = _link_vectors(q)
+    foot = l1 * u1 + l2 * u2
+    energy = 0.5 * ca.mtimes([v.T, M, v]) - g * (e * ca.cos(theta1) + d * ca.cos(theta1 - theta2))
+    acc_u1, acc_u2 = _absolute_acceleration(q, v, qdd)
+    up = ca.vertcat(0, 1)
+    F_hip = e * acc_u1 + d * acc_u2 + k * g * up - f_wall
+    F_knee = (s * b / d) * acc_u1 + d * acc_u2 + s * g * up - f_wall
+    return _assemble(
+        "coefficient", COEFFICIENT_NAMES, q, v, qdd, p, g, f_wall, M, h, foot,
+        (F_hip, F_knee), energy,
+    )  # fmt: skip
+
+
+@cache
+def physical_model() -> DynamicsModel:
+    """The dynamics derived from the ten physical parameters by Lagrange and Newton."""
+    q, v, qdd, p, g, f_wall = _symbols(len(PARAMETER_NAMES))
+    m1a, l1a, m1b, l1b, l1, m2a, l2a, m2b, l2b, l2 = (p[i] for i in range(10))
+    u1, _, u2, _ = _link_vectors(q)
+    knee = l1 * u1
+    masses = [m1a, m1b, m2a, m2b]
+    positions = [l1a * u1, (l1a + l1b) * u1, knee + l2a * u2, knee + (l2a + l2b) * u2]
+    on_shank = [False, False, True, True]
+
+    velocities = [ca.jtimes(r, q, v) for r in positions]
+    kinetic = sum(0.5 * m * ca.dot(vel, vel) for m, vel in zip(masses, velocities, strict=True))
+    potential = sum(m * g * r[1] for m, r in zip(masses, positions, strict=True))
+    lagrangian = kinetic - potential
+
+    M = ca.hessian(kinetic, v)[0]
+    dL_dv = ca.gradient(lagrangian, v)
+    h = ca.mtimes(ca.jacobian(dL_dv, q), v) - ca.gradient(lagrangian, q)
+
+    accelerations = [
+        ca.jtimes(r, q, qdd) + ca.jtimes(ca.jtimes(r, q, v), q, v) for r in positions
+    ]
+    gravity = ca.vertcat(0, -g)
+    # Newton per body: support/thigh force + wall + weights = sum m a.
+    leg_momentum_rate = sum(m * acc for m, acc in zip(masses, accelerations, strict=True))
+    shank_momentum_rate = sum(
+        m * acc for m, acc, shank in zip(masses, accelerations, on_shank, strict=True) if shank
+    )
+    total_mass = sum(masses)
+    shank_mass = m2a + m2b
+    F_hip = leg_momentum_rate - total_mass * gravity - f_wall
+    F_knee = shank_momentum_rate - shank_mass * gravity - f_wall
+    foot = knee + l2 * u2
+    return _assemble(
+        "physical", PARAMETER_NAMES, q, v, qdd, p, g, f_wall, M, h, foot,
+        (F_hip, F_knee), kinetic + potential,
+    )  # fmt: skip
+
+
+def model(form: str) -> DynamicsModel:
+    """``"coefficient"`` or ``"physical"``."""
+    if form == "coefficient":
+        return coefficient_model()
+    if form == "physical":
+        return physical_model()
+    raise ValueError(f"unknown dynamics form {form!r}: use 'coefficient' or 'physical'")
