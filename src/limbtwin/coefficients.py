@@ -99,7 +99,9 @@ def validate_names(names: str | Iterable[str]) -> tuple[str, ...]:
         )
     result = tuple(names)
     if not result:
-        raise ValueError("the coefficient list is empty: name at least one of a, b, d, e, f, h, k, s")
+        raise ValueError(
+            "the coefficient list is empty: name at least one of a, b, d, e, f, h, k, s"
+        )
     for n in result:
         if n not in COEFFICIENT_NAMES:
             raise ValueError(

@@ -172,4 +172,6 @@ def read_leg(path: str | Path) -> Leg:
             return Leg.from_mapping(document["reference"], where="reference")
         except FileFormatError as err:
             raise err.in_file(path) from None
-    raise FileFormatError("leg", "no [leg] table (leg file) or [reference] table (problem file)").in_file(path)
+    raise FileFormatError(
+        "leg", "no [leg] table (leg file) or [reference] table (problem file)"
+    ).in_file(path)

@@ -142,8 +142,11 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
             "free_acceleration", [q, v, p, g], ["q", "v", "p", "g"], [free_qdd], ["qdd"]
         ),
         locked_acceleration=fn(
-            "locked_acceleration", [q, v, p, g], ["q", "v", "p", "g"],
-            [ca.vertcat(locked_qdd1, 0)], ["qdd"],
+            "locked_acceleration",
+            [q, v, p, g],
+            ["q", "v", "p", "g"],
+            [ca.vertcat(locked_qdd1, 0)],
+            ["qdd"],
         ),  # fmt: skip
         knee_stop_force=fn(
             "knee_stop_force", [q, v, p, g], ["q", "v", "p", "g"], [stop_force], ["Q2"]
@@ -153,12 +156,18 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
         ),
         knee_lock_map=fn("knee_lock_map", [q, v, p], ["q", "v", "p"], [lock_v], ["v_plus"]),
         wall_impact_rigid=fn(
-            "wall_impact_rigid", [q, v, p, eps], ["q", "v", "p", "eps"],
-            [rigid_v, rigid_P[0], rigid_P[1]], ["v_plus", "P_wall", "P_knee"],
+            "wall_impact_rigid",
+            [q, v, p, eps],
+            ["q", "v", "p", "eps"],
+            [rigid_v, rigid_P[0], rigid_P[1]],
+            ["v_plus", "P_wall", "P_knee"],
         ),  # fmt: skip
         wall_impact_free=fn(
-            "wall_impact_free", [q, v, p, eps], ["q", "v", "p", "eps"],
-            [free_v, free_P[0], free_P[1]], ["v_plus", "P_wall", "P_knee"],
+            "wall_impact_free",
+            [q, v, p, eps],
+            ["q", "v", "p", "eps"],
+            [free_v, free_P[0], free_P[1]],
+            ["v_plus", "P_wall", "P_knee"],
         ),  # fmt: skip
         foot_position=fn("foot_position", [q, p], ["q", "p"], [foot], ["r_f"]),
         foot_jacobian=fn("foot_jacobian", [q, p], ["q", "p"], [J], ["J"]),
@@ -170,8 +179,11 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
             "hip_angular_momentum", [q, v, p], ["q", "v", "p"], [momentum], ["H_hip"]
         ),
         joint_forces=fn(
-            "joint_forces", [q, v, qdd, p, g, f_wall], ["q", "v", "qdd", "p", "g", "f_wall"],
-            list(joint_forces), ["F_hip", "F_knee"],
+            "joint_forces",
+            [q, v, qdd, p, g, f_wall],
+            ["q", "v", "qdd", "p", "g", "f_wall"],
+            list(joint_forces),
+            ["F_hip", "F_knee"],
         ),  # fmt: skip
         link_frames=fn("link_frames", [q], ["q"], [u1, t1, u2, t2], ["u1", "t1", "u2", "t2"]),
     )
@@ -243,9 +255,7 @@ def physical_model() -> DynamicsModel:
     dL_dv = ca.gradient(lagrangian, v)
     h = ca.mtimes(ca.jacobian(dL_dv, q), v) - ca.gradient(lagrangian, q)
 
-    accelerations = [
-        ca.jtimes(r, q, qdd) + ca.jtimes(ca.jtimes(r, q, v), q, v) for r in positions
-    ]
+    accelerations = [ca.jtimes(r, q, qdd) + ca.jtimes(ca.jtimes(r, q, v), q, v) for r in positions]
     gravity = ca.vertcat(0, -g)
     # Newton per body: support/thigh force + wall + weights = sum m a.
     leg_momentum_rate = sum(m * acc for m, acc in zip(masses, accelerations, strict=True))

@@ -1,0 +1,5 @@
+import sys
+
+from limbtwin.cli import main
+
+sys.exit(main())
