@@ -201,3 +201,19 @@ def test_unlock_indicator_follows_the_sign_of_theta1():
     assert (lever.a + lever.b) * lever.e - (lever.f + lever.b) * lever.d > 0
     assert float(physical_model().unlock_indicator([-0.3, 0.0], SYS_H.to_vector(), G)) > 0
     assert float(physical_model().unlock_indicator([0.3, 0.0], SYS_H.to_vector(), G)) < 0
+
+
+def test_local_force_components_are_projections_on_the_link_frames():
+    pm, p = physical_model(), SYS_H.to_vector()
+    q, v, qdd = [0.4, 0.7], [1.5, -2.0], [3.0, -4.0]
+    F_hip, F_knee = (_vec(F) for F in pm.joint_forces(q, v, qdd, p, G, [0, 0]))
+    hip_local, knee_local = (_vec(F) for F in pm.joint_forces_local(q, v, qdd, p, G, [0, 0]))
+    th1, phi = q[0], q[0] - q[1]
+    u1, t1 = np.array([np.sin(th1), -np.cos(th1)]), np.array([np.cos(th1), np.sin(th1)])
+    u2, t2 = np.array([np.sin(phi), -np.cos(phi)]), np.array([np.cos(phi), np.sin(phi)])
+    assert hip_local == pytest.approx([F_hip @ u1, F_hip @ t1], rel=1e-14)
+    assert knee_local == pytest.approx([F_knee @ u2, F_knee @ t2], rel=1e-14)
+    # Hanging at rest the support pulls up along the thigh: radial component -k g.
+    qdd0 = _vec(pm.free_acceleration([0, 0], [0, 0], p, G))
+    hip0, _ = (_vec(F) for F in pm.joint_forces_local([0, 0], [0, 0], qdd0, p, G, [0, 0]))
+    assert hip0 == pytest.approx([-SYS_H.total_mass * G, 0], abs=1e-12)

@@ -58,6 +58,9 @@ class DynamicsModel:
     joint_forces(q, v, qdd, p, g, f_wall) -> (F_hip, F_knee) world frame, f_wall the force
         of the wall on the foot (2); F_hip acts from the support on the thigh, F_knee from
         the thigh on the shank
+    joint_forces_local(q, v, qdd, p, g, f_wall) -> (F_hip_local, F_knee_local): each force
+        in its own link's frame, (radial, tangential): the hip force on the thigh frame
+        (u1, t1), the knee force on the shank frame (u2, t2)
     link_frames(q) -> (u1, t1, u2, t2): radial (along the link, away from its proximal
         joint) and tangential (direction of increasing absolute link angle) unit vectors
     """
@@ -79,6 +82,7 @@ class DynamicsModel:
     energy: ca.Function
     hip_angular_momentum: ca.Function
     joint_forces: ca.Function
+    joint_forces_local: ca.Function
     link_frames: ca.Function
 
 
@@ -129,6 +133,12 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
 
     # Plastic lock of the knee alone: only the knee row, bilateral.
     lock_v, _ = impact_expressions(M, [knee_row], v, [ca.SX(0)], [ca.SX(1)], [True])
+
+    F_hip, F_knee = joint_forces
+    F_hip_local = ca.vertcat(ca.dot(F_hip, u1), ca.dot(F_hip, t1))
+    F_knee_local = ca.vertcat(ca.dot(F_knee, u2), ca.dot(F_knee, t2))
+    force_inputs = [q, v, qdd, p, g, f_wall]
+    force_names = ["q", "v", "qdd", "p", "g", "f_wall"]
 
     def fn(name, inputs, names_in, outputs, names_out):
         return ca.Function(name, inputs, outputs, names_in, names_out)
