@@ -189,12 +189,15 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
             "hip_angular_momentum", [q, v, p], ["q", "v", "p"], [momentum], ["H_hip"]
         ),
         joint_forces=fn(
-            "joint_forces",
-            [q, v, qdd, p, g, f_wall],
-            ["q", "v", "qdd", "p", "g", "f_wall"],
-            list(joint_forces),
-            ["F_hip", "F_knee"],
-        ),  # fmt: skip
+            "joint_forces", force_inputs, force_names, [F_hip, F_knee], ["F_hip", "F_knee"]
+        ),
+        joint_forces_local=fn(
+            "joint_forces_local",
+            force_inputs,
+            force_names,
+            [F_hip_local, F_knee_local],
+            ["F_hip_local", "F_knee_local"],
+        ),
         link_frames=fn("link_frames", [q], ["q"], [u1, t1, u2, t2], ["u1", "t1", "u2", "t2"]),
     )
 
