@@ -157,7 +157,7 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
             ["q", "v", "p", "g"],
             [ca.vertcat(locked_qdd1, 0)],
             ["qdd"],
-        ),  # fmt: skip
+        ),
         knee_stop_force=fn(
             "knee_stop_force", [q, v, p, g], ["q", "v", "p", "g"], [stop_force], ["Q2"]
         ),
@@ -171,14 +171,14 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
             ["q", "v", "p", "eps"],
             [rigid_v, rigid_P[0], rigid_P[1]],
             ["v_plus", "P_wall", "P_knee"],
-        ),  # fmt: skip
+        ),
         wall_impact_free=fn(
             "wall_impact_free",
             [q, v, p, eps],
             ["q", "v", "p", "eps"],
             [free_v, free_P[0], free_P[1]],
             ["v_plus", "P_wall", "P_knee"],
-        ),  # fmt: skip
+        ),
         foot_position=fn("foot_position", [q, p], ["q", "p"], [foot], ["r_f"]),
         foot_jacobian=fn("foot_jacobian", [q, p], ["q", "p"], [J], ["J"]),
         foot_bias_acceleration=fn(
@@ -243,9 +243,20 @@ def coefficient_model() -> DynamicsModel:
     F_hip = e * acc_u1 + d * acc_u2 + k * g * up - f_wall
     F_knee = (s * b / d) * acc_u1 + d * acc_u2 + s * g * up - f_wall
     return _assemble(
-        "coefficient", COEFFICIENT_NAMES, q, v, qdd, p, g, f_wall, M, h, foot,
-        (F_hip, F_knee), energy,
-    )  # fmt: skip
+        "coefficient",
+        COEFFICIENT_NAMES,
+        q,
+        v,
+        qdd,
+        p,
+        g,
+        f_wall,
+        M,
+        h,
+        foot,
+        (F_hip, F_knee),
+        energy,
+    )
 
 
 @cache
@@ -281,9 +292,20 @@ def physical_model() -> DynamicsModel:
     F_knee = shank_momentum_rate - shank_mass * gravity - f_wall
     foot = knee + l2 * u2
     return _assemble(
-        "physical", PARAMETER_NAMES, q, v, qdd, p, g, f_wall, M, h, foot,
-        (F_hip, F_knee), kinetic + potential,
-    )  # fmt: skip
+        "physical",
+        PARAMETER_NAMES,
+        q,
+        v,
+        qdd,
+        p,
+        g,
+        f_wall,
+        M,
+        h,
+        foot,
+        (F_hip, F_knee),
+        kinetic + potential,
+    )
 
 
 def model(form: str) -> DynamicsModel:
