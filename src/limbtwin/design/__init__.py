@@ -1,0 +1,28 @@
+"""Coefficient-matched leg design (DESIGN.md §6): the NLP, its starts, the multistart solve,
+results and verification by simulation.
+
+    >>> from limbtwin.problem import DesignProblem
+    >>> from limbtwin.design import solve
+    >>> run = solve(DesignProblem.from_toml("problems/sys_h_lightest.toml"))  # doctest: +SKIP
+    >>> run.best.leg.total_mass  # doctest: +SKIP
+"""
+
+from limbtwin.design.multistart import solve
+from limbtwin.design.result import (
+    FAILED,
+    INFEASIBLE,
+    RESIDUAL_TOLERANCE,
+    SOLVED,
+    DesignResult,
+    DesignRun,
+)
+
+__all__ = [
+    "FAILED",
+    "INFEASIBLE",
+    "RESIDUAL_TOLERANCE",
+    "SOLVED",
+    "DesignResult",
+    "DesignRun",
+    "solve",
+]

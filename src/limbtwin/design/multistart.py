@@ -1,0 +1,224 @@
+"""Multistart solve: many IPOPT runs of one compiled NLP, merged into a :class:`DesignRun`."""
+
+from __future__ import annotations
+
+import sys
+import time
+from collections.abc import Iterable, Mapping
+
+import numpy as np
+from tqdm import tqdm
+
+from limbtwin.design.nlp import DesignNlp
+from limbtwin.design.result import (
+    FAILED,
+    INFEASIBLE,
+    RESIDUAL_TOLERANCE,
+    SOLVED,
+    DesignResult,
+    DesignRun,
+)
+from limbtwin.design.starts import generate_starts
+from limbtwin.objectives import get_objective
+
+DUPLICATE_TOLERANCE = 1e-6
+"""Two designs are one when every parameter agrees within this fraction of its bound range."""
+
+LEAST_VIOLATION_STARTS = 8
+"""How many of the closest failed attempts seed the least-violation search."""
+
+
+def _check_count(value, what: str) -> int:
+    if isinstance(value, bool) or not isinstance(value, (int, np.integer)) or value < 0:
+        raise ValueError(f"{what} must be an integer >= 0, got {value!r}")
+    return int(value)
+
+
+def _merge_duplicates(designs: list[DesignResult], problem) -> list[DesignResult]:
+    """Keep the first of every group of (near-)identical designs (input sorted best first)."""
+    span = np.array([max(hi - lo, 1e-12) for lo, hi in problem.bounds.values()])
+    kept: list[DesignResult] = []
+    vectors: list[np.ndarray] = []
+    for design in designs:
+        x = design.leg.to_vector()
+        if any(np.max(np.abs(x - y) / span) <= DUPLICATE_TOLERANCE for y in vectors):
+            continue
+        kept.append(design)
+        vectors.append(x)
+    return kept
+
+
+def _violation_summary(problem, design: DesignResult, objective_bounds) -> str:
+    """Which constraints cannot be met together, read off the least-violating design."""
+    wanted = f"coefficients {', '.join(problem.match)} of the reference within the bounds"
+    for name, (low, high) in (objective_bounds or {}).items():
+        if low is not None:
+            wanted += f" and {name} >= {low:g}"
+        if high is not None:
+            wanted += f" and {name} <= {high:g}"
+    misses = [
+        f"{name} {value:.3g}"
+        for name, value in sorted(design.residuals.items(), key=lambda item: -item[1])
+        if value > RESIDUAL_TOLERANCE
+    ]
+    text = f"infeasible: no design matches {wanted}. The least-violating design found misses "
+    text += ", ".join(misses) if misses else "nothing by more than the tolerance"
+    text += " (relative residuals)"
+    if design.max_objective_bound_violation > 0:
+        text += f" and violates the objective bounds by {design.max_objective_bound_violation:.3g}"
+    blocking = design.active_bounds + design.active_inequalities
+    if blocking:
+        text += "; constraints active there (what blocks it): " + ", ".join(blocking)
+    return text
+
+
+def solve(
+    problem,
+    *,
+    starts: int | None = None,
+    seed: int | None = None,
+    progress: bool | None = None,
+    objective_bounds: Mapping[str, tuple[float | None, float | None]] | None = None,
+    initial_guesses: Iterable | None = None,
+) -> DesignRun:
+    """Solve a :class:`~limbtwin.problem.DesignProblem` from many starts.
+
+    Parameters
+    ----------
+    starts, seed:
+        Override the problem's number of Sobol/LP starts and seed.  ``starts=0`` is allowed
+        when ``initial_guesses`` are given.
+    progress:
+        Show a tqdm bar on stderr: ``None`` (default) = only when stderr is a terminal.
+    objective_bounds:
+        ``{objective_name: (low, high)}`` added as constraints (``None`` = open side), e.g.
+        for an epsilon-constraint Pareto sweep.  Values change without rebuilding the NLP.
+    initial_guesses:
+        Legs (or ten-parameter vectors) tried first, e.g. the neighbour on a Pareto front.
+
+    Returns
+    -------
+    DesignRun
+        Never raises for an infeasible problem: ``status`` is ``"infeasible"`` and the
+        message names the constraints that cannot be met.
+    """
+    started = time.perf_counter()
+    n = _check_count(problem.starts if starts is None else starts, "starts")
+    seed = _check_count(problem.seed if seed is None else seed, "seed")
+    guesses = list(initial_guesses or ())
+    if n == 0 and not guesses:
+        raise ValueError("nothing to solve: starts=0 and no initial_guesses")
+    objective = get_objective(problem.objective)
+    objective_bounds = {k: tuple(v) for k, v in dict(objective_bounds or {}).items()}
+    nlp = DesignNlp(problem, objective_bounds)
+    start_points = generate_starts(problem, n, seed, guesses)
+    start_time = time.perf_counter() - started
+
+    show = sys.stderr.isatty() if progress is None else bool(progress)
+    attempts: list[DesignResult] = []
+    solving = time.perf_counter()
+    with tqdm(
+        total=len(start_points), desc="design", unit="start", disable=not show, leave=False
+    ) as bar:
+        for index, start in enumerate(start_points):
+            raw = nlp.solve(start.x)
+            attempts.append(
+                DesignResult.from_vector(
+                    raw.x,
+                    problem,
+                    status=raw.status,
+                    success=raw.success,
+                    iterations=raw.iterations,
+                    solve_time=raw.solve_time,
+                    start_index=index,
+                    start_kind=start.kind,
+                    objective_bounds=objective_bounds,
+                )
+            )
+            bar.update()
+    solve_time = time.perf_counter() - solving
+
+    kept = [a for a in attempts if a.success and a.feasible]
+    kept.sort(key=lambda a: (objective.sort_key(a.objective), a.start_index))
+    designs = _merge_duplicates(kept, problem)
+    least_violating = None
+    if designs:
+        status = SOLVED
+        best = designs[0]
+        message = (
+            f"{len(kept)} of {len(attempts)} starts converged to {len(designs)} distinct "
+            f"designs; best {problem.objective} = {best.objective:.10g}"
+        )
+    else:
+        least_violating = _least_violating(nlp, attempts, problem, objective_bounds)
+        if least_violating.feasible:
+            # Feasible after all: polish it with the real objective before giving up.
+            raw = nlp.solve(least_violating.leg.to_vector())
+            polished = DesignResult.from_vector(
+                raw.x, problem, status=raw.status, success=raw.success,
+                iterations=raw.iterations, solve_time=raw.solve_time,
+                start_index=len(attempts), start_kind="least_violation",
+                objective_bounds=objective_bounds,
+            )  # fmt: skip
+            attempts.append(polished)
+            if polished.success and polished.feasible:
+                designs = [polished]
+                kept = [polished]
+        if designs:
+            status = SOLVED
+            message = (
+                f"no start converged directly; a feasibility restart found one design, "
+                f"{problem.objective} = {designs[0].objective:.10g}"
+            )
+        elif least_violating.feasible:
+            status = FAILED
+            message = (
+                "a feasible design exists (see least_violating) but IPOPT did not converge "
+                f"from any of {len(attempts)} starts"
+            )
+        else:
+            status = INFEASIBLE
+            message = _violation_summary(problem, least_violating, objective_bounds)
+    return DesignRun(
+        problem=problem,
+        designs=designs,
+        status=status,
+        message=message,
+        starts=len(start_points),
+        seed=seed,
+        converged=len(kept),
+        failed=len(attempts) - len(kept),
+        total_time=time.perf_counter() - started,
+        solve_time=solve_time,
+        start_time=start_time,
+        least_violating=least_violating,
+        objective_bounds=objective_bounds,
+        attempts=attempts,
+    )
+
+
+def _violation(design: DesignResult) -> float:
+    return float(
+        np.sqrt(sum(r * r for r in design.residuals.values()))
+        + design.max_placement_violation
+        + design.max_objective_bound_violation
+    )
+
+
+def _least_violating(nlp: DesignNlp, attempts, problem, objective_bounds) -> DesignResult:
+    """The design of least coefficient (and objective-bound) violation found by a
+    dedicated least-squares NLP started from the closest failed attempts."""
+    seeds = sorted(attempts, key=lambda a: (_violation(a), a.start_index))[:LEAST_VIOLATION_STARTS]
+    best = None
+    for attempt in seeds:
+        raw = nlp.least_violation(attempt.leg.to_vector())
+        candidate = DesignResult.from_vector(
+            raw.x, problem, status=raw.status, success=raw.success,
+            iterations=raw.iterations, solve_time=raw.solve_time,
+            start_index=attempt.start_index, start_kind="least_violation",
+            objective_bounds=objective_bounds,
+        )  # fmt: skip
+        for design in (candidate, attempt):
+            if best is None or _violation(design) < _violation(best):
+                best = design
+    return best

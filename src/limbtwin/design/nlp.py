@@ -1,0 +1,347 @@
+"""The design NLP in CasADi, solved by IPOPT (DESIGN.md §6).
+
+Decision variables are the free parameters, each scaled by a nominal value so that they are
+O(1).  Constraints, all scaled to be dimensionless:
+
+* ``(c_i(p) - c_i(ref)) / |c_i(ref)| = 0`` for every matched coefficient ``c_i``;
+* ``(l1a + l1b - l1) / L1 <= 0`` and ``(l2a + l2b - l2) / L2 <= 0`` (masses on their links);
+* optional objective bounds ``low <= obj_j(p) / scale_j <= high`` (the epsilon-constraint
+  hook used by Pareto studies).
+
+The CasADi ``nlpsol`` is built once per *structure* (which parameters are free, which
+coefficients are matched, which objective, which objectives are bounded) and cached: all the
+numbers (fixed values, reference coefficients, scales, bounds) enter as NLP parameters or
+bounds, so every start, every seed and every reference leg of the same structure reuses it.
+Rows that do not depend on any free parameter (``h`` with both link lengths fixed, say) are
+left out of the NLP and checked numerically instead.
+"""
+
+from __future__ import annotations
+
+import time
+from collections.abc import Mapping
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+import numpy as np
+
+from limbtwin.coefficients import Coefficients, coefficient_values
+from limbtwin.leg import PARAMETER_NAMES
+from limbtwin.objectives import get_objective
+
+CONSTRAINT_TOLERANCE = 1e-12
+"""IPOPT's tolerance on the (scaled, i.e. relative) constraint violation."""
+
+IPOPT_OPTIONS = {
+    "ipopt.print_level": 0,
+    "ipopt.sb": "yes",
+    "print_time": False,
+    "error_on_fail": False,
+    "ipopt.tol": 1e-10,
+    "ipopt.constr_viol_tol": CONSTRAINT_TOLERANCE,
+    "ipopt.acceptable_tol": 1e-8,
+    "ipopt.acceptable_constr_viol_tol": 1e-10,
+    "ipopt.bound_relax_factor": 0.0,  # bounds hold exactly, not within a relaxed band
+    "ipopt.honor_original_bounds": "yes",
+    "ipopt.hessian_approximation": "exact",
+    "ipopt.max_iter": 500,
+}
+"""IPOPT settings: quiet, exact CasADi derivatives, tight constraint tolerance."""
+
+SUCCESS_STATUSES = frozenset({"Solve_Succeeded", "Solved_To_Acceptable_Level"})
+
+_PLACEMENTS = (("l1a", "l1b", "l1"), ("l2a", "l2b", "l2"))
+_INDEX = {n: i for i, n in enumerate(PARAMETER_NAMES)}
+
+
+@dataclass(frozen=True)
+class Structure:
+    """What decides the shape of the NLP (the cache key of the compiled solver)."""
+
+    free: tuple[str, ...]
+    match: tuple[str, ...]
+    objective: str
+    bounded: tuple[str, ...] = ()
+
+
+@dataclass(frozen=True)
+class RawSolution:
+    """One IPOPT run: the full parameter vector and the solver's report."""
+
+    x: np.ndarray
+    status: str
+    success: bool
+    iterations: int
+    solve_time: float
+
+
+class _Symbols:
+    """The symbolic pieces of one structure: x (scaled free vars), P (parameters), rows."""
+
+    def __init__(self, structure: Structure):
+        n_free = len(structure.free)
+        n_fixed = len(PARAMETER_NAMES) - n_free
+        n_match = len(structure.match)
+        n_bounded = len(structure.bounded)
+        self.structure = structure
+        self.x = ca.SX.sym("x", n_free)
+        self.P = ca.SX.sym("P", n_fixed + 2 * n_match + n_free + 1 + n_bounded + 2)
+        cursor = 0
+
+        def take(n):
+            nonlocal cursor
+            block = self.P[cursor : cursor + n]
+            cursor += n
+            return block
+
+        fixed_values = take(n_fixed)
+        self.reference = take(n_match)
+        self.coefficient_scale = take(n_match)
+        self.x_scale = take(n_free)
+        self.objective_scale = take(1)
+        self.bound_scale = take(n_bounded)
+        self.placement_scale = take(2)
+
+        entries, fi, xi = [], 0, 0
+        for name in PARAMETER_NAMES:
+            if name in structure.free:
+                entries.append(self.x[xi] * self.x_scale[xi])
+                xi += 1
+            else:
+                entries.append(fixed_values[fi])
+                fi += 1
+        self.params = ca.vertcat(*entries)
+
+        values = coefficient_values(self.params)
+        rows, kinds = [], []
+        for i, name in enumerate(structure.match):
+            rows.append((values[name] - self.reference[i]) / self.coefficient_scale[i])
+            kinds.append(("coefficient", name))
+        for j, (a, b, link) in enumerate(_PLACEMENTS):
+            p = self.params
+            rows.append((p[_INDEX[a]] + p[_INDEX[b]] - p[_INDEX[link]]) / self.placement_scale[j])
+            kinds.append(("placement", f"{a} + {b} <= {link}"))
+        for j, name in enumerate(structure.bounded):
+            rows.append(get_objective(name).expression(self.params) / self.bound_scale[j])
+            kinds.append(("objective", name))
+        keep = [i for i, row in enumerate(rows) if ca.depends_on(row, self.x)]
+        self.rows = [rows[i] for i in keep]
+        self.kinds = [kinds[i] for i in keep]
+        self.g = ca.vertcat(*self.rows) if self.rows else ca.SX(0, 1)
+
+        objective = get_objective(structure.objective)
+        sign = 1.0 if objective.sense == "min" else -1.0
+        self.f = sign * objective.expression(self.params) / self.objective_scale
+
+        # Least violation of the coefficient and objective-bound rows (placements stay hard).
+        soft = []
+        for row, (kind, _) in zip(self.rows, self.kinds, strict=True):
+            if kind == "coefficient":
+                soft.append(row)
+        self.soft_coefficient_rows = soft
+        self.objective_bound_rows = [
+            row for row, (kind, _) in zip(self.rows, self.kinds, strict=True) if kind == "objective"
+        ]
+        self.placement_rows = [
+            row for row, (kind, _) in zip(self.rows, self.kinds, strict=True) if kind == "placement"
+        ]
+
+
+@cache
+def _symbols(structure: Structure) -> _Symbols:
+    return _Symbols(structure)
+
+
+@cache
+def _solver(structure: Structure) -> ca.Function:
+    s = _symbols(structure)
+    return ca.nlpsol(
+        "limbtwin_design", "ipopt", {"x": s.x, "p": s.P, "f": s.f, "g": s.g}, IPOPT_OPTIONS
+    )
+
+
+@cache
+def _least_violation_solver(structure: Structure) -> ca.Function:
+    """min sum(coefficient rows^2) + sum(objective-bound violations^2), placements hard.
+
+    The objective-bound rows enter with slack variables (one per bound side) so the
+    problem stays smooth."""
+    s = _symbols(structure)
+    n_ob = len(s.objective_bound_rows)
+    slack = ca.SX.sym("slack", 2 * n_ob)
+    f = sum((r**2 for r in s.soft_coefficient_rows), ca.SX(0)) + ca.sumsqr(slack)
+    g_rows = list(s.placement_rows)
+    for j, row in enumerate(s.objective_bound_rows):
+        g_rows.append(row + slack[2 * j])  # >= low  (slack >= 0 lifts it)
+        g_rows.append(row - slack[2 * j + 1])  # <= high (slack >= 0 lowers it)
+    g = ca.vertcat(*g_rows) if g_rows else ca.SX(0, 1)
+    return ca.nlpsol(
+        "limbtwin_least_violation",
+        "ipopt",
+        {"x": ca.vertcat(s.x, slack), "p": s.P, "f": f, "g": g},
+        IPOPT_OPTIONS,
+    )
+
+
+def _scale(value: float) -> float:
+    value = abs(float(value))
+    return value if value > 0 else 1.0
+
+
+class DesignNlp:
+    """The NLP of one problem (plus optional objective bounds), ready to solve from starts.
+
+    ``objective_bounds`` maps objective names to ``(low, high)`` (``None`` for an open side).
+    """
+
+    def __init__(self, problem, objective_bounds: Mapping[str, tuple] | None = None):
+        objective_bounds = dict(objective_bounds or {})
+        for name, pair in objective_bounds.items():
+            get_objective(name)  # KeyError naming the known objectives
+            if len(pair) != 2:
+                raise ValueError(f"objective bound {name!r} must be a pair (low, high)")
+        self.problem = problem
+        self.objective = get_objective(problem.objective)
+        bounded = tuple(sorted(objective_bounds))
+        self.structure = Structure(
+            problem.free_names, tuple(problem.match), problem.objective, bounded
+        )
+        self.symbols = _symbols(self.structure)
+        self.free_index = np.array([_INDEX[n] for n in problem.free_names], dtype=int)
+        self.lower = np.array(problem.lower, dtype=float)
+        self.upper = np.array(problem.upper, dtype=float)
+        self.fixed_vector = np.array(
+            [problem.fixed.get(n, 0.0) for n in PARAMETER_NAMES], dtype=float
+        )
+        reference = Coefficients.of(problem.reference)
+        self.reference_coefficients = reference
+        ref_values = np.array([reference[n] for n in problem.match])
+        coefficient_scale = np.array([_scale(v) for v in ref_values])
+        x_scale = np.array([_scale(self.upper[i]) for i in self.free_index])
+        objective_scale = _scale(self.objective.value(problem.reference))
+        self.objective_bounds = {n: objective_bounds[n] for n in bounded}
+        bound_scale = np.array([_scale(get_objective(n).value(problem.reference)) for n in bounded])
+        placement_scale = np.array(
+            [_scale(self.upper[_INDEX["l1"]]), _scale(self.upper[_INDEX["l2"]])]
+        )
+        fixed_values = np.array([problem.fixed[n] for n in PARAMETER_NAMES if n in problem.fixed])
+        self.P = np.concatenate(
+            [
+                fixed_values,
+                ref_values,
+                coefficient_scale,
+                x_scale,
+                [objective_scale],
+                bound_scale,
+                placement_scale,
+            ]
+        )
+        self.x_scale = x_scale
+        self.lbx = self.lower[self.free_index] / x_scale
+        self.ubx = self.upper[self.free_index] / x_scale
+        lbg, ubg = [], []
+        for kind, name in self.symbols.kinds:
+            if kind == "coefficient":
+                lbg.append(0.0)
+                ubg.append(0.0)
+            elif kind == "placement":
+                lbg.append(-np.inf)
+                ubg.append(0.0)
+            else:
+                low, high = self.objective_bounds[name]
+                scale = bound_scale[bounded.index(name)]
+                lbg.append(-np.inf if low is None else float(low) / scale)
+                ubg.append(np.inf if high is None else float(high) / scale)
+        self.lbg = np.array(lbg)
+        self.ubg = np.array(ubg)
+        self.solver = _solver(self.structure)
+
+    # -- conversions ------------------------------------------------------------------
+    def full_vector(self, z: np.ndarray) -> np.ndarray:
+        """Scaled free variables -> the ten parameters, fixed ones exact, clipped to bounds."""
+        x = self.fixed_vector.copy()
+        x[self.free_index] = np.asarray(z, dtype=float).ravel() * self.x_scale
+        return np.clip(x, self.lower, self.upper)
+
+    def scaled(self, x_full: np.ndarray) -> np.ndarray:
+        """The ten parameters -> scaled free variables, clipped to the bounds."""
+        x = np.clip(np.asarray(x_full, dtype=float).ravel(), self.lower, self.upper)
+        return x[self.free_index] / self.x_scale
+
+    # -- solving ----------------------------------------------------------------------
+    def solve(self, x0_full: np.ndarray) -> RawSolution:
+        """Run IPOPT once from the ten-parameter start ``x0_full``."""
+        if not len(self.free_index):
+            return RawSolution(self.fixed_vector.copy(), "Solve_Succeeded", True, 0, 0.0)
+        started = time.perf_counter()
+        out = self.solver(
+            x0=self.scaled(x0_full),
+            p=self.P,
+            lbx=self.lbx,
+            ubx=self.ubx,
+            lbg=self.lbg,
+            ubg=self.ubg,
+        )
+        elapsed = time.perf_counter() - started
+        stats = self.solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        return RawSolution(
+            x=self.full_vector(np.array(out["x"]).ravel()),
+            status=status,
+            success=status in SUCCESS_STATUSES,
+            iterations=int(stats.get("iter_count", -1)),
+            solve_time=elapsed,
+        )
+
+    def least_violation(self, x0_full: np.ndarray) -> RawSolution:
+        """Minimise the squared scaled violation of the matched coefficients and objective
+        bounds, keeping the bounds and the placement inequalities hard."""
+        if not len(self.free_index):
+            return RawSolution(self.fixed_vector.copy(), "Solve_Succeeded", True, 0, 0.0)
+        solver = _least_violation_solver(self.structure)
+        n_ob = len(self.symbols.objective_bound_rows)
+        kinds = [kind for kind, _ in self.symbols.kinds]
+        placement = [i for i, kind in enumerate(kinds) if kind == "placement"]
+        bounded = [i for i, kind in enumerate(kinds) if kind == "objective"]
+        lbg = [self.lbg[i] for i in placement]
+        ubg = [self.ubg[i] for i in placement]
+        for i in bounded:
+            lbg += [self.lbg[i], -np.inf]
+            ubg += [np.inf, self.ubg[i]]
+        started = time.perf_counter()
+        z0 = np.concatenate([self.scaled(x0_full), np.zeros(2 * n_ob)])
+        out = solver(
+            x0=z0,
+            p=self.P,
+            lbx=np.concatenate([self.lbx, np.zeros(2 * n_ob)]),
+            ubx=np.concatenate([self.ubx, np.full(2 * n_ob, np.inf)]),
+            lbg=np.array(lbg),
+            ubg=np.array(ubg),
+        )
+        elapsed = time.perf_counter() - started
+        stats = solver.stats()
+        status = str(stats.get("return_status", "unknown"))
+        z = np.array(out["x"]).ravel()[: len(self.free_index)]
+        return RawSolution(
+            self.full_vector(z),
+            status,
+            status in SUCCESS_STATUSES,
+            int(stats.get("iter_count", -1)),
+            elapsed,
+        )
+
+    # -- the same NLP as plain functions (for other solvers, e.g. the SLSQP benchmark) ----
+    def functions(self) -> dict[str, ca.Function]:
+        """CasADi Functions of the scaled free variables ``z`` (the NLP parameters bound):
+        ``f(z)``, ``grad_f(z)``, ``g(z)``, ``jac_g(z)``, with bounds ``lbx ubx lbg ubg``
+        as attributes of this object."""
+        s = self.symbols
+        f = ca.substitute(s.f, s.P, ca.DM(self.P))
+        g = ca.substitute(s.g, s.P, ca.DM(self.P))
+        return {
+            "f": ca.Function("f", [s.x], [f]),
+            "fg": ca.Function("fg", [s.x], [f, ca.gradient(f, s.x)]),
+            "g": ca.Function("g", [s.x], [g]),
+            "gj": ca.Function("gj", [s.x], [g, ca.jacobian(g, s.x)]),
+        }
