@@ -1,0 +1,340 @@
+"""The paper's grid search (Rasouli & Reed 2021, §4.1–4.2) as a reproducible procedure.
+
+The paper puts the lengths on a 0.05 m grid over ``[0, 2 x Sys H]`` and reports 365
+kinematically and 60 fully equivalent designs.  Its text does not pin the procedure down,
+so :func:`paper_grid_search` runs several plausible *readings* of it and reports each count
+next to the paper's:
+
+* ``l1 = b/d`` and ``l2 = h - l1`` are forced by the coefficients, so only the four mass
+  positions ``l1a, l1b, l2a, l2b`` are gridded (multiples of ``step`` within their bounds).
+* At fixed lengths every coefficient is linear in the four masses (DESIGN.md §6), so for each
+  grid point one linear programme (HiGHS) finds masses within their bounds minimising the
+  largest relative coefficient residual ``tau*``.  A reading with tolerance ``tau`` counts
+  the grid points with ``tau* <= tau``; ``exact`` means ``tau* <= 1e-9`` (checked on the
+  returned masses).
+* ``placement``: ``closed`` allows ``l_a + l_b = l`` (outer mass on the knee or the foot tip);
+  ``strict`` requires the outer mass strictly inside its link.
+* ``masses gridded``: masses on a ``mass_step`` grid too; counts (length, mass) combinations
+  within the tolerance.
+
+Grid points of an exact reading are members of the exact family; their chart coordinates
+(:meth:`~limbtwin.family.LegFamily.free_values`) show where they sit on it.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import numpy as np
+from scipy.optimize import linprog
+
+from limbtwin.coefficients import Coefficients, validate_names
+from limbtwin.family import LegFamily, family, resolve_bounds
+from limbtwin.leg import PARAMETER_NAMES, Leg
+
+__all__ = ["PAPER_COUNTS", "GridReading", "GridSearchResult", "paper_grid_search"]
+
+PAPER_COUNTS = {"kinematic": 365, "full": 60}
+"""The paper's reported numbers of equivalent designs (§4.1, §4.2)."""
+
+EXACT_TOLERANCE = 1e-9
+_ROWS = ("a", "d", "e", "f", "k", "s")  # the coefficients that depend on the masses
+
+
+@dataclass(frozen=True)
+class GridReading:
+    """One reading of the paper's procedure and its count."""
+
+    name: str
+    description: str
+    count: int
+    tolerance: float
+    placement: str
+    mass_step: float | None = None
+    legs: np.ndarray = field(default_factory=lambda: np.empty((0, 10)), repr=False)
+    free_values: np.ndarray = field(default_factory=lambda: np.empty((0, 0)), repr=False)
+
+    def to_dict(self, paper: int | None = None) -> dict:
+        out = {
+            "name": self.name,
+            "description": self.description,
+            "count": self.count,
+            "tolerance": self.tolerance,
+            "placement": self.placement,
+            "mass_step": self.mass_step,
+        }
+        if paper is not None:
+            out["paper_count"] = paper
+            out["difference"] = self.count - paper
+        if len(self.legs):
+            out["distinct_values"] = {
+                n: int(np.unique(np.round(self.legs[:, i], 9)).size)
+                for i, n in enumerate(PARAMETER_NAMES)
+            }
+        return out
+
+
+@dataclass(frozen=True)
+class GridSearchResult:
+    """All readings of one grid search, with the grid's size and the paper's count."""
+
+    reference: Leg
+    match: str
+    step: float
+    bounds: Mapping[str, tuple[float, float]]
+    tested: int
+    placeable: int
+    paper_count: int
+    readings: tuple[GridReading, ...]
+    residuals: np.ndarray = field(repr=False)
+    lengths: np.ndarray = field(repr=False)
+    family: LegFamily | None = field(default=None, repr=False)
+
+    def reading(self, name: str) -> GridReading:
+        for r in self.readings:
+            if r.name == name:
+                return r
+        raise KeyError(f"no reading {name!r}; readings: {[r.name for r in self.readings]}")
+
+    @property
+    def closest(self) -> GridReading:
+        """The reading whose count is closest to the paper's (ties: the stricter reading)."""
+        return min(self.readings, key=lambda r: (abs(r.count - self.paper_count), r.tolerance))
+
+    def count_within(self, tolerance: float, placement: str = "closed") -> int:
+        """Grid points whose best masses match to ``tolerance`` (continuous masses)."""
+        ok = self.residuals <= tolerance
+        if placement == "strict":
+            ok &= self._strict
+        return int(ok.sum())
+
+    @property
+    def _strict(self) -> np.ndarray:
+        x1, lb1, x2, lb2 = self.lengths.T
+        l1, l2 = self.reference.l1, self.reference.l2
+        return (x1 + lb1 < l1 * (1 - 1e-12)) & (x2 + lb2 < l2 * (1 - 1e-12))
+
+    def fitted_tolerance(self, count: int, placement: str = "closed") -> tuple[float, int]:
+        """The smallest tolerance whose count (continuous masses) is closest to ``count``,
+        and that count (counts jump where several grid points share a residual)."""
+        mask = np.ones(len(self.residuals), bool) if placement == "closed" else self._strict
+        values = np.sort(self.residuals[mask & np.isfinite(self.residuals)])
+        if not len(values):
+            return math.inf, 0
+        counts = np.searchsorted(values, values, side="right")
+        best = int(np.argmin(np.abs(counts - count)))
+        return float(values[best]), int(counts[best])
+
+    def to_dict(self) -> dict:
+        return {
+            "match": self.match,
+            "step": self.step,
+            "tested_length_combinations": self.tested,
+            "placeable_length_combinations": self.placeable,
+            "paper_count": self.paper_count,
+            "closest_reading": self.closest.name,
+            "readings": [r.to_dict(self.paper_count) for r in self.readings],
+        }
+
+
+def _axis(low: float, high: float, step: float) -> np.ndarray:
+    first, last = math.ceil(low / step - 1e-9), math.floor(high / step + 1e-9)
+    return np.round(np.arange(first, last + 1) * step, 12)
+
+
+def _coefficient_matrix(x1, y1, x2, y2, l1) -> np.ndarray:
+    """Rows a, d, e, f, k, s; columns m1a, m1b, m2a, m2b (linear at fixed lengths)."""
+    return np.array(
+        [
+            [0, 0, x2 * x2, y2 * y2],
+            [0, 0, x2, y2],
+            [x1, y1, l1, l1],
+            [x1 * x1, y1 * y1, l1 * l1, l1 * l1],
+            [1, 1, 1, 1],
+            [0, 0, 1, 1],
+        ],
+        dtype=float,
+    )
+
+
+def _best_masses(A, target, rows, mass_bounds) -> tuple[float, np.ndarray]:
+    """LP: masses within bounds minimising the largest relative residual over ``rows``."""
+    A, c = A[rows], target[rows]
+    scale = np.abs(c)
+    scale[scale == 0] = 1.0
+    An = A / scale[:, None]
+    cn = c / scale
+    ones = np.ones((len(rows), 1))
+    a_ub = np.block([[An, -ones], [-An, -ones]])
+    b_ub = np.concatenate([cn, -cn])
+    res = linprog(
+        np.r_[0.0, 0.0, 0.0, 0.0, 1.0],
+        A_ub=a_ub,
+        b_ub=b_ub,
+        bounds=[*mass_bounds, (0, None)],
+        method="highs",
+    )
+    if res.status != 0:
+        return math.inf, np.full(4, np.nan)
+    m = np.clip(res.x[:4], [b[0] for b in mass_bounds], [b[1] for b in mass_bounds])
+    residual = float(np.max(np.abs(A @ m - c) / scale))
+    return residual, m
+
+
+def paper_grid_search(
+    reference: Leg,
+    match: str = "kinematic",
+    step: float = 0.05,
+    bounds: Mapping[str, Sequence[float]] | None = None,
+    *,
+    tolerances: Sequence[float] = (1e-3, 5e-3, 1e-2, 2e-2, 5e-2),
+    mass_steps: Sequence[float] = (0.5,),
+    mass_tolerance: float = 2e-2,
+) -> GridSearchResult:
+    """Run the paper's grid search under several readings (see the module docstring).
+
+    ``step``: the length grid (m); ``bounds``: as in :func:`limbtwin.family.family` (default
+    ``[0, 2 x reference]``); ``tolerances``: relative tolerances of the tolerance readings;
+    ``mass_steps``/``mass_tolerance``: the masses-gridded readings.
+    """
+    names = validate_names(match)
+    if names not in (validate_names("full"), validate_names("kinematic")):
+        raise ValueError("paper_grid_search runs the 'full' or the 'kinematic' set")
+    match = "full" if "k" in names else "kinematic"
+    if not step > 0:
+        raise ValueError(f"step must be > 0, got {step}")
+    full_bounds = resolve_bounds(reference, bounds)
+    target = Coefficients.of(reference)
+    tvec = np.array([getattr(target, n) for n in _ROWS])
+    rows = [i for i, n in enumerate(_ROWS) if n in names]
+    l1, l2 = reference.l1, reference.l2
+    axes = [_axis(*full_bounds[n], step) for n in ("l1a", "l1b", "l2a", "l2b")]
+    mesh = np.stack(np.meshgrid(*axes, indexing="ij"), axis=-1).reshape(-1, 4)
+    tested = len(mesh)
+    tol = 1e-12
+    placeable = (mesh[:, 0] + mesh[:, 1] <= l1 * (1 + tol)) & (
+        mesh[:, 2] + mesh[:, 3] <= l2 * (1 + tol)
+    )
+    lengths = mesh[placeable]
+    mass_bounds = [full_bounds[n] for n in ("m1a", "m1b", "m2a", "m2b")]
+    residuals = np.empty(len(lengths))
+    masses = np.empty((len(lengths), 4))
+    for i, (x1, lb1, x2, lb2) in enumerate(lengths):
+        A = _coefficient_matrix(x1, x1 + lb1, x2, x2 + lb2, l1)
+        residuals[i], masses[i] = _best_masses(A, tvec, rows, mass_bounds)
+    legs = np.column_stack(
+        [masses[:, 0], lengths[:, 0], masses[:, 1], lengths[:, 1], np.full(len(lengths), l1),
+         masses[:, 2], lengths[:, 2], masses[:, 3], lengths[:, 3], np.full(len(lengths), l2)]
+    )  # fmt: skip
+    fam = family(reference, match, full_bounds)
+    strict = (lengths[:, 0] + lengths[:, 1] < l1 * (1 - tol)) & (
+        lengths[:, 2] + lengths[:, 3] < l2 * (1 - tol)
+    )
+
+    def chart(selected: np.ndarray) -> np.ndarray:
+        return np.array([fam.free_values(Leg.from_vector(p)) for p in selected]).reshape(
+            len(selected), fam.dimension
+        )
+
+    readings = []
+    for tau in (EXACT_TOLERANCE, *tolerances):
+        label = "exact" if tau == EXACT_TOLERANCE else f"tolerance {tau:g}"
+        for placement, mask in (("closed", np.ones(len(lengths), bool)), ("strict", strict)):
+            ok = (residuals <= tau) & mask
+            where = "l_a + l_b <= l" if placement == "closed" else "l_a + l_b < l (strictly inside)"
+            readings.append(
+                GridReading(
+                    name=f"{label}, {placement} placement",
+                    description=(
+                        f"lengths on the {step:g} m grid, masses continuous within bounds "
+                        f"(LP), every matched coefficient within {tau:g} relative, {where}"
+                    ),
+                    count=int(ok.sum()),
+                    tolerance=tau,
+                    placement=placement,
+                    legs=legs[ok],
+                    free_values=chart(legs[ok]),
+                )
+            )
+    partial = GridSearchResult(reference, match, step, full_bounds, tested, int(placeable.sum()),
+                               PAPER_COUNTS[match], (), residuals, lengths)  # fmt: skip
+    for placement, mask in (("closed", np.ones(len(lengths), bool)), ("strict", strict)):
+        tau, _ = partial.fitted_tolerance(PAPER_COUNTS[match], placement)
+        if not math.isfinite(tau) or tau <= EXACT_TOLERANCE:
+            continue
+        ok = (residuals <= tau) & mask
+        readings.append(
+            GridReading(
+                name=f"fitted tolerance {tau:.4g}, {placement} placement",
+                description=(
+                    f"as the tolerance readings, with the tolerance {tau:.6g} chosen as the "
+                    f"smallest whose count is closest to the paper's {PAPER_COUNTS[match]}"
+                ),
+                count=int(ok.sum()),
+                tolerance=tau,
+                placement=placement,
+                legs=legs[ok],
+                free_values=chart(legs[ok]),
+            )
+        )
+    for dm in mass_steps:
+        for placement, mask in (("closed", np.ones(len(lengths), bool)), ("strict", strict)):
+            count, found = _gridded_masses(
+                lengths[mask], l1, l2, mass_bounds, dm, tvec, rows, mass_tolerance
+            )
+            readings.append(
+                GridReading(
+                    name=(
+                        f"masses on {dm:g} kg grid, tolerance {mass_tolerance:g}, "
+                        f"{placement} placement"
+                    ),
+                    description=(
+                        f"lengths on the {step:g} m grid and masses on a {dm:g} kg grid within "
+                        f"bounds; (length, mass) combinations with every matched coefficient "
+                        f"within {mass_tolerance:g} relative"
+                    ),
+                    count=count,
+                    tolerance=mass_tolerance,
+                    placement=placement,
+                    mass_step=dm,
+                    legs=found,
+                    free_values=chart(found),
+                )
+            )
+    return GridSearchResult(
+        reference=reference,
+        match=match,
+        step=step,
+        bounds=full_bounds,
+        tested=tested,
+        placeable=int(placeable.sum()),
+        paper_count=PAPER_COUNTS[match],
+        readings=tuple(readings),
+        residuals=residuals,
+        lengths=lengths,
+        family=fam,
+    )
+
+
+def _gridded_masses(lengths, l1, l2, mass_bounds, dm, tvec, rows, tolerance):
+    """Count (length, mass-grid) combinations with all matched coefficients within tolerance."""
+    axes = [_axis(lo, hi, dm) for lo, hi in mass_bounds]
+    shank = np.stack(np.meshgrid(axes[2], axes[3], indexing="ij"), -1).reshape(-1, 2)
+    thigh = np.stack(np.meshgrid(axes[0], axes[1], indexing="ij"), -1).reshape(-1, 2)
+    scale = np.where(tvec == 0, 1.0, np.abs(tvec))
+    shank_rows = [r for r in rows if _ROWS[r] in ("a", "d", "s")]
+    thigh_rows = [r for r in rows if _ROWS[r] in ("e", "f", "k")]
+    count, found = 0, []
+    for x1, lb1, x2, lb2 in lengths:
+        A = _coefficient_matrix(x1, x1 + lb1, x2, x2 + lb2, l1)
+        sh = shank @ A[shank_rows][:, 2:].T
+        ok = np.all(np.abs(sh - tvec[shank_rows]) <= tolerance * scale[shank_rows], axis=1)
+        for m2 in shank[ok]:
+            th = thigh @ A[thigh_rows][:, :2].T + A[thigh_rows][:, 2:] @ m2
+            good = np.all(np.abs(th - tvec[thigh_rows]) <= tolerance * scale[thigh_rows], axis=1)
+            count += int(good.sum())
+            for m1 in thigh[good][:1000]:
+                found.append([m1[0], x1, m1[1], lb1, l1, m2[0], x2, m2[1], lb2, l2])
+    return count, np.array(found, dtype=float).reshape(-1, len(PARAMETER_NAMES))
