@@ -177,7 +177,8 @@ def _t_intervals(M, S1, S2, lb: _LinkBounds):
             ok &= (v > 0) & (M >= ma_lo)
             hi = np.minimum(hi, np.sqrt(np.maximum(v * (M - ma_lo) / ma_lo, 0.0)))
         if ma_hi > 0:
-            lo = np.maximum(lo, np.sqrt(np.maximum(v * (M - ma_hi) / ma_hi, 0.0)))
+            if math.isfinite(ma_hi):
+                lo = np.maximum(lo, np.sqrt(np.maximum(v * (M - ma_hi) / ma_hi, 0.0)))
         else:
             ok &= v == 0
         # m_b = M t^2/(t^2 + v) in [mb_lo, mb_hi]

@@ -1,0 +1,367 @@
+"""Weight placement: point masses added to a leg to make it equivalent to a target leg.
+
+A weight ``w`` at distance ``r`` from the proximal joint of a link adds ``(w, w r, w r^2)`` to
+that link's (mass, first, second moment), so every coefficient of the weighted leg is
+**affine in the weights** (DESIGN.md §2):
+
+    thigh weight w at r:  e += w r,  f += w r^2,  k += w
+    shank weight u at r:  a += u r^2,  d += u r,  b += u r l1,
+                          e += u l1,  f += u l1^2,  k += u,  s += u
+
+:func:`place_weights` solves, with cvxpy,
+
+1. the **linear programme** ``min sum(w)`` subject to the matched coefficients equal to the
+   target's (rows scaled by the target values) and ``lower <= w <= upper`` per position;
+2. when (1) is infeasible, the **quadratic programme** ``min sum(((c(w) - c_target) /
+   c_target)^2)`` over the same box (least-squares closest coefficients), then the lightest
+   weights among its minimisers.
+
+The weighted leg has more than two masses per link; its moments still satisfy
+``S1^2 <= M S2`` and ``S2 <= L S1`` (all masses on the link), so it has an equivalent
+two-point realisation: :attr:`WeightPlacement.equivalent_leg` is a ten-parameter
+:class:`~limbtwin.leg.Leg` with exactly the weighted leg's eight coefficients.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+
+import cvxpy as cp
+import numpy as np
+
+from limbtwin.coefficients import COEFFICIENT_NAMES, Coefficients, validate_names
+from limbtwin.family import _LinkBounds, _x_pieces, two_point_realisation
+from limbtwin.leg import Leg
+
+__all__ = ["Weight", "WeightPlacement", "place_weights", "weighted_coefficients"]
+
+EXACT_RTOL = 1e-9
+"""Largest relative coefficient residual still called an exact match."""
+
+
+@dataclass(frozen=True)
+class Weight:
+    """One candidate attachment: ``link`` ("thigh" | "shank"), ``position`` (m from the
+    proximal joint), mass limits ``[lower, upper]`` (kg) and the chosen ``mass``."""
+
+    link: str
+    position: float
+    lower: float
+    upper: float
+    mass: float = 0.0
+
+    def to_dict(self) -> dict:
+        return {
+            "link": self.link,
+            "position": self.position,
+            "lower": self.lower,
+            "upper": self.upper,
+            "mass": self.mass,
+        }
+
+
+@dataclass(frozen=True)
+class WeightPlacement:
+    """Result of :func:`place_weights`.
+
+    ``exact``: the matched coefficients equal the target's (LP solved, residual <= 1e-9);
+    otherwise ``weights`` are the least-squares closest (QP).  ``residuals`` are relative,
+    per matched coefficient; ``status``/``message`` come from the solver; ``comparison`` is
+    the simulated trajectory and force difference between the weighted (equivalent) leg and
+    the target (``None`` when not simulated).
+    """
+
+    leg: Leg
+    target: Leg
+    match: tuple[str, ...]
+    weights: tuple[Weight, ...]
+    exact: bool
+    kind: str
+    status: str
+    message: str
+    residuals: Mapping[str, float]
+    coefficients: Coefficients
+    equivalent_leg: Leg | None
+    solver: str
+    solve_time: float
+    comparison: object | None = field(default=None, repr=False)
+
+    @property
+    def success(self) -> bool:
+        return self.exact
+
+    @property
+    def total_added_mass(self) -> float:
+        return float(sum(w.mass for w in self.weights))
+
+    @property
+    def max_residual(self) -> float:
+        return max(self.residuals.values()) if self.residuals else math.nan
+
+    def to_dict(self) -> dict:
+        out = {
+            "exact": self.exact,
+            "kind": self.kind,
+            "status": self.status,
+            "message": self.message,
+            "solver": self.solver,
+            "solve_time": self.solve_time,
+            "match": list(self.match),
+            "total_added_mass": self.total_added_mass,
+            "weights": [w.to_dict() for w in self.weights],
+            "residuals": dict(self.residuals),
+            "max_residual": self.max_residual,
+            "coefficients": self.coefficients.to_dict(),
+            "target_coefficients": Coefficients.of(self.target).to_dict(),
+            "leg": self.leg.to_dict(),
+            "target": self.target.to_dict(),
+            "equivalent_leg": None
+            if self.equivalent_leg is None
+            else self.equivalent_leg.to_dict(),
+        }
+        comparison = self.comparison
+        if comparison is not None:
+            out["comparison"] = _comparison_dict(comparison)
+        return out
+
+
+def _comparison_dict(comparison) -> dict:
+    if hasattr(comparison, "to_dict"):
+        return comparison.to_dict()
+    keys = ("max_abs_dtheta", "max_abs_dF_hip", "max_abs_dF_knee", "max_event_dt")
+    return {k: float(getattr(comparison, k)) for k in keys if hasattr(comparison, k)}
+
+
+# ---------------------------------------------------------------------------------------
+
+
+def _weight_list(leg: Leg, positions, mass_limits) -> list[Weight]:
+    """Validate positions (per link) and limits into a flat list of :class:`Weight`."""
+    if not isinstance(positions, Mapping):
+        raise ValueError("positions must map 'thigh'/'shank' to lists of distances (m)")
+    unknown = sorted(set(positions) - {"thigh", "shank"})
+    if unknown:
+        raise ValueError(f"positions: unknown link {unknown[0]!r}; use 'thigh' and 'shank'")
+    limits = mass_limits if isinstance(mass_limits, Mapping) else None
+    if limits is not None:
+        unknown = sorted(set(limits) - {"thigh", "shank"})
+        if unknown:
+            raise ValueError(f"mass_limits: unknown link {unknown[0]!r}; use 'thigh' and 'shank'")
+    result = []
+    for link, length in (("thigh", leg.l1), ("shank", leg.l2)):
+        where = list(positions.get(link, ()))
+        if limits is None:
+            lims = [mass_limits] * len(where)
+        else:
+            raw = limits.get(link, ())
+            lims = [raw] * len(where) if np.ndim(raw) == 0 else list(raw)
+        if len(lims) != len(where):
+            raise ValueError(
+                f"mass_limits.{link}: {len(lims)} limits for {len(where)} positions; give one "
+                "limit (upper, or [lower, upper]) per position or a single one for all"
+            )
+        for i, (r, lim) in enumerate(zip(where, lims, strict=True)):
+            r = float(r)
+            if not 0 <= r <= length * (1 + 1e-12):
+                raise ValueError(
+                    f"positions.{link}[{i}] = {r:g} m lies off the {link} (0 <= r <= {length:g})"
+                )
+            lower, upper = (
+                (0.0, float(lim)) if np.ndim(lim) == 0 else (float(lim[0]), float(lim[1]))
+            )
+            if not 0 <= lower <= upper or not math.isfinite(upper):
+                raise ValueError(
+                    f"mass_limits.{link}[{i}] = [{lower:g}, {upper:g}]: need 0 <= low <= up < inf"
+                )
+            result.append(Weight(link, r, lower, upper))
+    if not result:
+        raise ValueError("no candidate positions: give positions['thigh'] and/or ['shank']")
+    return result
+
+
+def _linear_map(leg: Leg, weights: Sequence[Weight]) -> tuple[np.ndarray, np.ndarray]:
+    """``c(w) = c0 + G w`` in :data:`COEFFICIENT_NAMES` order."""
+    c0 = Coefficients.of(leg).to_vector()
+    l1 = leg.l1
+    G = np.zeros((len(COEFFICIENT_NAMES), len(weights)))
+    row = {n: i for i, n in enumerate(COEFFICIENT_NAMES)}
+    for j, w in enumerate(weights):
+        r = w.position
+        if w.link == "thigh":
+            G[row["e"], j], G[row["f"], j], G[row["k"], j] = r, r * r, 1.0
+        else:
+            G[row["a"], j], G[row["d"], j], G[row["b"], j] = r * r, r, r * l1
+            G[row["e"], j], G[row["f"], j] = l1, l1 * l1
+            G[row["k"], j], G[row["s"], j] = 1.0, 1.0
+    return c0, G
+
+
+def weighted_coefficients(leg: Leg, weights: Sequence[Weight]) -> Coefficients:
+    """The eight coefficients of ``leg`` with the given weights attached."""
+    c0, G = _linear_map(leg, weights)
+    return Coefficients.from_vector(c0 + G @ np.array([w.mass for w in weights]))
+
+
+def equivalent_leg(leg: Leg, weights: Sequence[Weight]) -> Leg:
+    """A ten-parameter leg with exactly the weighted leg's coefficients (two points per link).
+
+    Keeps each link's inner mass where it was when that is still possible, else takes the
+    middle of the feasible inner positions (the two-point moment structure, DESIGN.md §6).
+    """
+    links = []
+    for link, a, b, length in ((1, "l1a", "l1b", leg.l1), (2, "l2a", "l2b", leg.l2)):
+        ma, mb = getattr(leg, f"m{link}a"), getattr(leg, f"m{link}b")
+        xa = getattr(leg, a)
+        xb = xa + getattr(leg, b)
+        M, S1, S2 = ma + mb, ma * xa + mb * xb, ma * xa * xa + mb * xb * xb
+        for w in weights:
+            if w.link == ("thigh" if link == 1 else "shank"):
+                M, S1, S2 = M + w.mass, S1 + w.mass * w.position, S2 + w.mass * w.position**2
+        if M <= 0:
+            links.append((0.0, xa, 0.0, xb - xa))
+            continue
+        physical = _LinkBounds((0, math.inf), (0, length), (0, math.inf), (0, length), length)
+        pieces = _x_pieces(M, S1, S2, physical)
+        if any(lo <= xa <= hi for lo, hi in pieces):
+            x = xa
+        elif pieces:
+            x = sum(pieces[0]) / 2
+        else:  # single point, or roundoff at the link's end
+            x = min(S1 / M, length)
+        m_a, x_a, m_b, l_b = (float(v) for v in two_point_realisation(M, S1, S2, x))
+        links.append((max(m_a, 0.0), x_a, max(m_b, 0.0), max(l_b, 0.0)))
+    (m1a, l1a, m1b, l1b), (m2a, l2a, m2b, l2b) = links
+    l1b = min(l1b, leg.l1 - l1a)
+    l2b = min(l2b, leg.l2 - l2a)
+    return Leg(m1a, l1a, m1b, l1b, leg.l1, m2a, l2a, m2b, l2b, leg.l2)
+
+
+def place_weights(
+    leg: Leg,
+    target: Leg,
+    positions: Mapping[str, Sequence[float]],
+    mass_limits: float | Mapping[str, object],
+    match: str | Sequence[str] = "full",
+    *,
+    scenario=None,
+    simulate: bool = False,
+) -> WeightPlacement:
+    """Non-negative weights at the given positions that make ``leg`` equivalent to ``target``.
+
+    ``positions``: ``{"thigh": [r, ...], "shank": [r, ...]}``, distances (m) from the hip /
+    knee; ``mass_limits``: one upper limit (kg) for every position, or per link a single
+    limit or one per position (each an upper limit or ``[lower, upper]``); ``match``:
+    ``"full"``, ``"kinematic"`` or a list of coefficient names.  Minimises the total added
+    mass (LP); when no exact solution exists returns the least-squares closest coefficients
+    (QP) with ``exact=False``.  ``simulate=True`` also runs ``scenario`` (default: the
+    target's default swing) on the equivalent leg and the target and stores the comparison.
+    """
+    names = validate_names(match)
+    weights = _weight_list(leg, positions, mass_limits)
+    c0, G = _linear_map(leg, weights)
+    target_c = Coefficients.of(target).to_vector()
+    rows = [COEFFICIENT_NAMES.index(n) for n in names]
+    scale = np.abs(target_c[rows])
+    scale[scale == 0] = 1.0
+    A = G[rows] / scale[:, None]
+    rhs = (target_c[rows] - c0[rows]) / scale
+    lower = np.array([w.lower for w in weights])
+    upper = np.array([w.upper for w in weights])
+    n = len(weights)
+    x = cp.Variable(n)
+    box = [x >= lower, x <= upper]
+    start = time.perf_counter()
+    constant_rows = ~np.any(A != 0, axis=1)
+    lp_possible = bool(np.all(np.abs(rhs[constant_rows]) <= EXACT_RTOL))
+    lp = cp.Problem(cp.Minimize(cp.sum(x)), [A[~constant_rows] @ x == rhs[~constant_rows], *box])
+    status, kind, solver, value = "infeasible", "LP", "HIGHS", None
+    lp_status = "not solved: a constant coefficient differs"
+    if lp_possible:
+        lp.solve(solver=cp.HIGHS)
+        status = lp_status = lp.status
+        if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
+            value = np.clip(np.asarray(x.value, dtype=float), lower, upper)
+    exact = False
+    if value is not None:
+        residual = np.abs(A @ value - rhs)
+        exact = bool(np.max(residual, initial=0.0) <= EXACT_RTOL)
+    if not exact:
+        kind, solver = "QP", "CLARABEL"
+        lsq = cp.Problem(cp.Minimize(cp.sum_squares(A @ x - rhs)), box)
+        lsq.solve(solver=cp.CLARABEL)
+        status = f"LP {lp_status}; QP {lsq.status}"
+        value = np.clip(np.asarray(x.value, dtype=float), lower, upper)
+        best = float(np.sum((A @ value - rhs) ** 2))
+        # the lightest among the least-squares minimisers (ties are common: rank-deficient G)
+        slack = 1e-9 * best + 1e-14
+        lightest = cp.Problem(
+            cp.Minimize(cp.sum(x)), [cp.sum_squares(A @ x - rhs) <= best + slack, *box]
+        )
+        lightest.solve(solver=cp.CLARABEL)
+        if lightest.status == cp.OPTIMAL:
+            candidate = np.clip(np.asarray(x.value, dtype=float), lower, upper)
+            if np.sum((A @ candidate - rhs) ** 2) <= best + 2 * slack:
+                value = candidate
+        # interior-point output: weights within 1e-10 of a limit sit on it
+        near = 1e-10 * max(float(np.max(upper)), 1.0)
+        value = np.where(value - lower < near, lower, np.where(upper - value < near, upper, value))
+    elapsed = time.perf_counter() - start
+    placed = tuple(
+        Weight(w.link, w.position, w.lower, w.upper, float(m))
+        for w, m in zip(weights, value, strict=True)
+    )
+    coefficients = Coefficients.from_vector(c0 + G @ value)
+    residuals = Coefficients.of(target).relative_residuals(coefficients, names)
+    exact = max(residuals.values()) <= EXACT_RTOL
+    if exact:
+        message = f"exact: {sum(value):.6g} kg added in total (minimum, LP)"
+    else:
+        worst = max(residuals, key=residuals.get)
+        message = (
+            "no weights at these positions within the limits make the legs equivalent; "
+            f"least-squares closest coefficients (QP), worst {worst} off by "
+            f"{residuals[worst]:.3g} relative"
+        )
+    try:
+        twin = equivalent_leg(leg, placed)
+    except ValueError:
+        twin = None
+    result = WeightPlacement(
+        leg=leg,
+        target=target,
+        match=names,
+        weights=placed,
+        exact=exact,
+        kind=kind,
+        status=str(status),
+        message=message,
+        residuals=residuals,
+        coefficients=coefficients,
+        equivalent_leg=twin,
+        solver=solver,
+        solve_time=elapsed,
+    )
+    if simulate and twin is not None:
+        result = with_comparison(result, scenario)
+    return result
+
+
+def with_comparison(result: WeightPlacement, scenario=None) -> WeightPlacement:
+    """``result`` with the simulated difference between its equivalent leg and the target
+    (``limbtwin.simulation.simulate`` + ``limbtwin.comparison.compare``)."""
+    from dataclasses import replace
+
+    from limbtwin.comparison import compare
+    from limbtwin.scenario import Scenario
+    from limbtwin.simulation import simulate
+
+    if result.equivalent_leg is None:
+        return result
+    if scenario is None:
+        scenario = Scenario.default_swing(result.target)
+    a = simulate(result.equivalent_leg, scenario)
+    b = simulate(result.target, scenario)
+    return replace(result, comparison=compare(a, b))
