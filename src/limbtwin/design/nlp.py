@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import time
 from collections.abc import Mapping
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from functools import cache
 
 import casadi as ca
@@ -63,6 +63,7 @@ class Structure:
     match: tuple[str, ...]
     objective: str
     bounded: tuple[str, ...] = ()
+    redundant: tuple[str, ...] = ()  # matched coefficients implied by the others (left out)
 
 
 @dataclass(frozen=True)
@@ -116,6 +117,8 @@ class _Symbols:
         values = coefficient_values(self.params)
         rows, kinds = [], []
         for i, name in enumerate(structure.match):
+            if name in structure.redundant:
+                continue
             rows.append((values[name] - self.reference[i]) / self.coefficient_scale[i])
             kinds.append(("coefficient", name))
         for j, (a, b, link) in enumerate(_PLACEMENTS):
@@ -184,6 +187,45 @@ def _least_violation_solver(structure: Structure) -> ca.Function:
     )
 
 
+REDUNDANCY_TOLERANCE = 1e-9
+
+
+def _redundant_rows(structure: Structure, P, lbx, ubx) -> tuple[str, ...]:
+    """Matched coefficients whose (scaled) constraint is an affine combination of earlier
+    ones *and* consistent with them, so that it holds whenever they do.
+
+    Fixed parameters create such rows (with the thigh and ``l1`` fixed, ``e``, ``f``, ``k``
+    and ``s`` all pin the same shank mass; with ``l1`` fixed, ``b`` is ``l1 d``).  IPOPT
+    refuses more equalities than variables and struggles with rank-deficient Jacobians,
+    so they are left out of the NLP (the results still check every matched coefficient).
+    Detected numerically: affine dependence of the rows over random points of the box.
+    An inconsistent dependent row (the problem is infeasible) is kept, so IPOPT fails and
+    the least-violation search reports it.
+    """
+    s = _symbols(structure)
+    rows = [row for row, (kind, _) in zip(s.rows, s.kinds, strict=True) if kind == "coefficient"]
+    names = [name for kind, name in s.kinds if kind == "coefficient"]
+    if len(rows) < 2:
+        return ()
+    probe = ca.Function("probe", [s.x, s.P], [ca.vertcat(*rows)])
+    n = len(structure.free)
+    rng = np.random.default_rng(20211)
+    samples = lbx + rng.random((3 * n + 8, n)) * (ubx - lbx)
+    values = np.array([np.array(probe(z, P)).ravel() for z in samples])
+    kept: list[int] = []
+    redundant = []
+    for i in range(len(rows)):
+        basis = np.column_stack([values[:, kept], np.ones(len(samples))])
+        coef, *_ = np.linalg.lstsq(basis, values[:, i], rcond=None)
+        misfit = np.linalg.norm(basis @ coef - values[:, i])
+        size = np.linalg.norm(values[:, i]) + 1e-300
+        if kept and misfit <= REDUNDANCY_TOLERANCE * size and abs(coef[-1]) <= 1e-11:
+            redundant.append(names[i])
+        else:
+            kept.append(i)
+    return tuple(redundant)
+
+
 def _scale(value: float) -> float:
     value = abs(float(value))
     return value if value > 0 else 1.0
@@ -204,10 +246,7 @@ class DesignNlp:
         self.problem = problem
         self.objective = get_objective(problem.objective)
         bounded = tuple(sorted(objective_bounds))
-        self.structure = Structure(
-            problem.free_names, tuple(problem.match), problem.objective, bounded
-        )
-        self.symbols = _symbols(self.structure)
+        base = Structure(problem.free_names, tuple(problem.match), problem.objective, bounded)
         self.free_index = np.array([_INDEX[n] for n in problem.free_names], dtype=int)
         self.lower = np.array(problem.lower, dtype=float)
         self.upper = np.array(problem.upper, dtype=float)
@@ -240,6 +279,9 @@ class DesignNlp:
         self.x_scale = x_scale
         self.lbx = self.lower[self.free_index] / x_scale
         self.ubx = self.upper[self.free_index] / x_scale
+        redundant = _redundant_rows(base, self.P, self.lbx, self.ubx)
+        self.structure = replace(base, redundant=redundant)
+        self.symbols = _symbols(self.structure)
         lbg, ubg = [], []
         for kind, name in self.symbols.kinds:
             if kind == "coefficient":

@@ -16,9 +16,7 @@ import math
 from dataclasses import dataclass
 from functools import cache
 
-import cvxpy as cp
 import numpy as np
-from scipy.stats import qmc
 
 from limbtwin.coefficients import Coefficients, coefficient_vector
 from limbtwin.leg import MASS_NAMES, PARAMETER_NAMES
@@ -48,6 +46,8 @@ def sobol_points(lower: np.ndarray, upper: np.ndarray, n: int, seed: int) -> np.
         return np.empty((0, lower.size))
     if lower.size == 0:
         return np.empty((n, 0))
+    from scipy.stats import qmc  # imported here: scipy.stats is slow to import
+
     sampler = qmc.Sobol(d=lower.size, scramble=True, rng=np.random.default_rng(seed))
     unit = sampler.random_base2(max(0, math.ceil(math.log2(n))))[:n]
     return lower + unit * (upper - lower)
@@ -69,6 +69,8 @@ DIVERSITY_WEIGHT = 1e-3
 def _lp(n_rows: int) -> tuple:
     """min ||A m - rhs||_1 + w * cost @ m  s.t.  lo <= m <= hi  (always feasible; exact
     matches where they exist, the closest masses otherwise)."""
+    import cvxpy as cp  # imported here: cvxpy is slow to import and only starts need it
+
     A = cp.Parameter((n_rows, len(MASS_NAMES)))
     rhs = cp.Parameter(n_rows)
     lo = cp.Parameter(len(MASS_NAMES))
@@ -122,6 +124,8 @@ def lp_masses(x: np.ndarray, problem, cost: np.ndarray) -> np.ndarray | None:
         return None
     ref = Coefficients.of(problem.reference)
     scale = np.array([abs(ref[n]) if ref[n] != 0 else 1.0 for n in names])
+    import cvxpy as cp
+
     lp, m, A, rhs, lo, hi, c = _lp(len(names))
     A.value = mass_matrix(x, names) / scale[:, None]
     rhs.value = np.array([ref[n] for n in names]) / scale

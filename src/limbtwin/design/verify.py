@@ -1,0 +1,133 @@
+"""Verification of a design by simulation (issue 4, item 5).
+
+Reference and design are simulated under the problem's scenario by the hybrid simulator,
+which integrates the *physical* (ten-parameter) dynamics, not the coefficient form the
+optimiser used (DESIGN.md §4).  Equal kinematic coefficients must give equal angles and
+event times; the full set must give equal hip and knee forces as well.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+
+from limbtwin.coefficients import FULL, KINEMATIC
+from limbtwin.leg import Leg
+
+ANGLE_TOLERANCE = 1e-6
+"""rad: max |delta theta| allowed for a kinematically equivalent design."""
+FORCE_TOLERANCE = 1e-6
+"""N: max |delta F| (hip and knee) allowed for a fully equivalent design."""
+EVENT_TOLERANCE = 1e-6
+"""s: max event-time difference allowed for a kinematically equivalent design."""
+
+
+def equivalence_level(match) -> str:
+    """``"full"``, ``"kinematic"`` or ``"none"``: what the matched coefficients guarantee."""
+    match = set(match)
+    if set(FULL) <= match:
+        return "full"
+    if set(KINEMATIC) <= match:
+        return "kinematic"
+    return "none"
+
+
+@dataclass(frozen=True)
+class Verification:
+    """Differences between the reference's and the design's simulated swings.
+
+    ``passed`` is ``None`` when the matched coefficients guarantee nothing (level "none"):
+    the differences are then only reported."""
+
+    level: str
+    max_abs_dtheta: float
+    max_abs_domega: float
+    max_abs_dalpha: float
+    max_abs_dF_hip: float
+    max_abs_dF_knee: float
+    max_event_dt: float
+    events_agree: bool
+    event_time_differences: list = field(default_factory=list)
+    checks: dict = field(default_factory=dict)
+    passed: bool | None = None
+    message: str = ""
+    scenario: object = None
+    reference_trajectory: object = field(default=None, repr=False, compare=False)
+    design_trajectory: object = field(default=None, repr=False, compare=False)
+
+    def to_dict(self) -> dict:
+        scenario = self.scenario.to_dict() if hasattr(self.scenario, "to_dict") else None
+        return {
+            "level": self.level,
+            "passed": self.passed,
+            "message": self.message,
+            "max_abs_dtheta": self.max_abs_dtheta,
+            "max_abs_domega": self.max_abs_domega,
+            "max_abs_dalpha": self.max_abs_dalpha,
+            "max_abs_dF_hip": self.max_abs_dF_hip,
+            "max_abs_dF_knee": self.max_abs_dF_knee,
+            "max_event_dt": self.max_event_dt,
+            "events_agree": self.events_agree,
+            "event_time_differences": [float(x) for x in self.event_time_differences],
+            "checks": dict(self.checks),
+            "thresholds": {
+                "max_abs_dtheta": ANGLE_TOLERANCE,
+                "max_event_dt": EVENT_TOLERANCE,
+                "max_abs_dF_hip": FORCE_TOLERANCE,
+                "max_abs_dF_knee": FORCE_TOLERANCE,
+            },
+            "scenario": scenario,
+        }
+
+
+def verification_scenario(problem):
+    """The problem's scenario, or the DESIGN.md §5 default swing of its reference leg."""
+    from limbtwin.scenario import Scenario
+
+    if problem.scenario is not None:
+        return problem.scenario
+    return Scenario.default_swing(problem.reference)
+
+
+def verify(problem, design_leg: Leg, *, scenario=None) -> Verification:
+    """Simulate ``problem.reference`` and ``design_leg`` and compare (thresholds above)."""
+    from limbtwin.comparison import compare
+    from limbtwin.simulation import simulate
+
+    scenario = verification_scenario(problem) if scenario is None else scenario
+    reference = simulate(problem.reference, scenario)
+    design = simulate(design_leg, scenario)
+    c = compare(reference, design)
+    level = equivalence_level(problem.match)
+    checks = {}
+    if level in ("kinematic", "full"):
+        checks["angles"] = bool(c.max_abs_dtheta <= ANGLE_TOLERANCE)
+        checks["events"] = bool(c.events_agree and c.max_event_dt <= EVENT_TOLERANCE)
+    if level == "full":
+        checks["hip_force"] = bool(c.max_abs_dF_hip <= FORCE_TOLERANCE)
+        checks["knee_force"] = bool(c.max_abs_dF_knee <= FORCE_TOLERANCE)
+    passed = all(checks.values()) if checks else None
+    if passed is None:
+        message = "the matched coefficients guarantee no equivalence; differences reported only"
+    elif passed:
+        what = "motion and joint forces" if level == "full" else "motion (angles, events)"
+        message = f"verified: identical {what} within tolerance"
+    else:
+        failing = ", ".join(k for k, ok in checks.items() if not ok)
+        message = f"verification FAILED ({level} equivalence): {failing} differ beyond tolerance"
+    return Verification(
+        level=level,
+        max_abs_dtheta=float(c.max_abs_dtheta),
+        max_abs_domega=float(c.max_abs_domega),
+        max_abs_dalpha=float(c.max_abs_dalpha),
+        max_abs_dF_hip=float(c.max_abs_dF_hip),
+        max_abs_dF_knee=float(c.max_abs_dF_knee),
+        max_event_dt=float(c.max_event_dt),
+        events_agree=bool(c.events_agree),
+        event_time_differences=list(c.event_time_differences),
+        checks=checks,
+        passed=passed,
+        message=message,
+        scenario=scenario,
+        reference_trajectory=reference,
+        design_trajectory=design,
+    )
