@@ -1,0 +1,416 @@
+"""ε-constraint Pareto fronts (limbtwin.pareto) against fronts derived here by hand.
+
+The derivation (DESIGN.md §6).  Under the kinematic set with Sys H's lengths forced
+(l1 = b/d, l2 = h - l1), the shank's first and second moments about the knee, d and a, are
+fixed, and for a shank mass s the thigh's first and second moments about the hip are
+``T1(s) = e - s l1`` and ``T2(s) = f - s l1^2``.  Cauchy-Schwarz on the point masses,
+``(sum m r)^2 <= (sum m)(sum m r^2)``, gives ``s >= d^2/a`` and a thigh mass
+``M1 >= g(s) = T1(s)^2 / T2(s)``, with equality for a single point (two coincident masses)
+at ``T2/T1``.  Both bounds are attained inside the paper's box (checked below by an explicit
+construction).  So for every design ``k >= s + g(s)`` and ``R = M1/s >= g(s)/s``, and
+
+* ``lightest`` vs ``min_link_mass_ratio``: the front is the curve
+  ``s -> (k, R) = (s + g(s), g(s)/s)`` for ``s`` from ``d^2/a`` (lightest) to the minimiser
+  of ``g(s)/s`` (lowest ratio); along it k rises and R falls;
+* ``shank_mass`` (a test objective, maximised) vs ``lightest``: ``s -> (s, s + g(s))`` for
+  ``s`` from ``d^2/a`` up to where the thigh needs all the mass its bounds allow,
+  ``g(s) = max m1a + max m1b``.
+
+Under the full set k and s are fixed, so ``lightest`` is constant over every design: the
+range collapses and the front is the single design of largest foot mass, ``m2b = d^2/a``.
+"""
+
+from __future__ import annotations
+
+import importlib
+import itertools
+import math
+
+import numpy as np
+import pytest
+from scipy.optimize import brentq
+
+import limbtwin
+from limbtwin.coefficients import Coefficients
+from limbtwin.design import solve
+from limbtwin.leg import Leg
+from limbtwin.objectives import OBJECTIVES, Objective
+from limbtwin.pareto import COLLAPSED, INFEASIBLE, SOLVED, ParetoFront, pareto
+from limbtwin.problem import DesignProblem
+
+# ``limbtwin.pareto`` is the function (exported); the module is reached through importlib.
+pareto_module = importlib.import_module("limbtwin.pareto")
+
+SYS_H = Leg(m1a=4.0, l1a=0.2, m1b=3.5, l1b=0.2, l1=0.6, m2a=2.0, l2a=0.1, m2b=1.5, l2b=0.2, l2=0.5)
+STARTS = 8
+
+
+def kinematic_problem(**changes) -> DesignProblem:
+    return DesignProblem(name="Sys H kinematic", reference=SYS_H, match="kinematic", **changes)
+
+
+def full_problem() -> DesignProblem:
+    return DesignProblem(name="Sys H full", reference=SYS_H, match="full")
+
+
+class AnalyticFamily:
+    """The lower envelope of the kinematic family of Sys H: everything in closed form."""
+
+    def __init__(self, leg: Leg):
+        c = Coefficients.of(leg)
+        self.l1 = c.b / c.d
+        self.l2 = c.h - self.l1
+        self.a, self.d, self.e, self.f = c.a, c.d, c.e, c.f
+        self.s_min = c.d**2 / c.a  # lightest shank: one point at a/d
+
+    def thigh_first(self, s):
+        return self.e - s * self.l1
+
+    def thigh_second(self, s):
+        return self.f - s * self.l1**2
+
+    def g(self, s):
+        """The least thigh mass that carries the thigh moments at shank mass s."""
+        return self.thigh_first(s) ** 2 / self.thigh_second(s)
+
+    def k(self, s):
+        return s + self.g(s)
+
+    def ratio(self, s):
+        return self.g(s) / s
+
+    def s_lowest_ratio(self) -> float:
+        """d/ds log(g/s) = -2 l1/T1 + l1^2/T2 - 1/s = 0."""
+
+        def slope(s):
+            return -2 * self.l1 / self.thigh_first(s) + self.l1**2 / self.thigh_second(s) - 1 / s
+
+        return brentq(slope, self.s_min, self.f / self.l1**2 * (1 - 1e-9), xtol=1e-15)
+
+    def design(self, s) -> Leg:
+        """A leg on the envelope: thigh masses coincident at T2/T1 (split to respect the
+        bounds), shank foot mass d^2/a at a/d and the rest at the knee."""
+        r = self.thigh_second(s) / self.thigh_first(s)
+        m1 = self.g(s)
+        return Leg(
+            m1a=m1 / 2, l1a=r, m1b=m1 / 2, l1b=0.0, l1=self.l1,
+            m2a=s - self.s_min, l2a=0.0, m2b=self.s_min, l2b=self.a / self.d, l2=self.l2,
+        )  # fmt: skip
+
+    def k_on_front(self, ratio: float) -> float:
+        """The least total mass at thigh/shank ratio ``ratio`` (on the front's range)."""
+        s = brentq(lambda s: self.ratio(s) - ratio, self.s_min, self.s_lowest_ratio(), xtol=1e-15)
+        return self.k(s)
+
+
+FAMILY = AnalyticFamily(SYS_H)
+
+
+def within_bounds(leg: Leg, problem: DesignProblem) -> bool:
+    return all(lo <= getattr(leg, n) <= hi for n, (lo, hi) in problem.bounds.items())
+
+
+def dominated(values: np.ndarray, senses, rtol=1e-9) -> list[tuple[int, int]]:
+    """Pairs (i, j) where point i dominates point j (minimisation after sign flips)."""
+    signs = np.array([1.0 if s == "min" else -1.0 for s in senses])
+    keys = values * signs
+    tol = rtol * np.maximum(np.abs(values).max(axis=0), 1.0)
+    pairs = []
+    for i, j in itertools.permutations(range(len(keys)), 2):
+        if np.all(keys[i] <= keys[j] + tol) and np.any(keys[i] < keys[j] - tol):
+            pairs.append((i, j))
+    return pairs
+
+
+# -- the analytic front itself --------------------------------------------------------------
+def test_analytic_envelope_is_attained_inside_the_bounds():
+    problem = kinematic_problem()
+    reference = Coefficients.of(SYS_H)
+    for s in np.linspace(FAMILY.s_min, FAMILY.s_lowest_ratio(), 9):
+        leg = FAMILY.design(s)
+        assert reference.max_relative_residual(Coefficients.of(leg), problem.match) <= 1e-12
+        assert within_bounds(leg, problem)
+        assert leg.total_mass == pytest.approx(FAMILY.k(s), rel=1e-14)
+    ks = FAMILY.k(np.linspace(FAMILY.s_min, FAMILY.s_lowest_ratio(), 200))
+    rs = FAMILY.ratio(np.linspace(FAMILY.s_min, FAMILY.s_lowest_ratio(), 200))
+    assert np.all(np.diff(ks) > 0) and np.all(np.diff(rs) < 0)  # a genuine trade-off
+
+
+def _two_point(mass, first, second, inner):
+    """Vectorised: masses and positions of two points with these moments, inner at ``inner``."""
+    with np.errstate(divide="ignore", invalid="ignore"):
+        lever = first - inner * mass
+        outer = (second - inner * first) / lever
+        m_out = lever / (outer - inner)
+    return mass - m_out, outer, m_out
+
+
+def test_analytic_front_matches_brute_force_over_the_family():
+    """Enumerate the kinematic family on a grid (shank mass, thigh mass, inner positions),
+    keep the members inside the bounds, and compare their lower-left envelope with the
+    analytic front: nothing beats it, and the grid comes as close as its resolution allows."""
+    problem = kinematic_problem()
+    b = problem.bounds
+    s = np.linspace(FAMILY.s_min * (1 + 1e-9), 5.4, 260)
+    m1 = np.linspace(6.0, 9.5, 260)
+    inner_shank = np.linspace(0.0, b["l2a"][1], 41)
+    inner_thigh = np.linspace(0.0, b["l1a"][1], 161)
+
+    m2a, r2b, m2b = _two_point(s[:, None], FAMILY.d, FAMILY.a, inner_shank[None, :])
+    shank_ok = (
+        (m2a >= 0) & (m2a <= b["m2a"][1]) & (m2b >= 0) & (m2b <= b["m2b"][1])
+        & (r2b >= inner_shank) & (r2b - inner_shank <= b["l2b"][1]) & (r2b <= FAMILY.l2)
+    ).any(axis=1)  # fmt: skip
+
+    S, M, R1 = np.meshgrid(s, m1, inner_thigh, indexing="ij")
+    m1a, r1b, m1b = _two_point(M, FAMILY.thigh_first(S), FAMILY.thigh_second(S), R1)
+    thigh_ok = (
+        (m1a >= 0) & (m1a <= b["m1a"][1]) & (m1b >= 0) & (m1b <= b["m1b"][1])
+        & (r1b >= R1) & (r1b - R1 <= b["l1b"][1]) & (r1b <= FAMILY.l1)
+    ).any(axis=2)  # fmt: skip
+    feasible = thigh_ok & shank_ok[:, None]
+    assert feasible.sum() > 1000
+    S2, M2 = np.meshgrid(s, m1, indexing="ij")
+    k, ratio = (S2 + M2)[feasible], (M2 / S2)[feasible]
+
+    lowest = FAMILY.ratio(FAMILY.s_lowest_ratio())
+    assert ratio.min() >= lowest * (1 - 1e-12)  # no member has a lower ratio
+    assert k.min() >= FAMILY.k(FAMILY.s_min) * (1 - 1e-12)  # no member is lighter
+    on_range = ratio <= FAMILY.ratio(FAMILY.s_min)
+    front_k = np.array([FAMILY.k_on_front(r) for r in ratio[on_range]])
+    assert np.all(k[on_range] >= front_k * (1 - 1e-12))  # nothing dominates the front
+    # ... and the grid reaches it: every front point has a member within grid resolution.
+    for s_front in np.linspace(FAMILY.s_min, FAMILY.s_lowest_ratio(), 7):
+        gap = np.hypot(k - FAMILY.k(s_front), 10 * (ratio - FAMILY.ratio(s_front)))
+        assert gap.min() < 0.05
+
+
+# -- the ε-constraint method against it -----------------------------------------------------
+@pytest.fixture(scope="module")
+def sys_h_front() -> ParetoFront:
+    return pareto(kinematic_problem(), ("lightest", "min_link_mass_ratio"), points=9, starts=STARTS)
+
+
+def test_front_lies_on_the_analytic_front(sys_h_front):
+    front = sys_h_front
+    assert front.status == SOLVED and front.success and not front.collapsed
+    assert len(front) == 9 and not front.failures
+    reference = Coefficients.of(SYS_H)
+    errors = []
+    for point in front.points:
+        k, ratio = point.values
+        assert k == pytest.approx(point.leg.total_mass, rel=1e-15)
+        assert reference.max_relative_residual(point.design.coefficients, "kinematic") <= 1e-8
+        assert within_bounds(point.leg, front.problem)
+        errors.append(abs(k - FAMILY.k_on_front(ratio)) / FAMILY.k_on_front(ratio))
+    assert max(errors) <= 1e-8
+    # The ends are the analytic optima: lightest (s = d^2/a) and lowest ratio.
+    (k1, r1), (k2, r2) = front.values[0], front.values[-1]
+    assert k1 == pytest.approx(FAMILY.k(FAMILY.s_min), rel=1e-9)
+    assert r1 == pytest.approx(FAMILY.ratio(FAMILY.s_min), rel=1e-7)
+    assert r2 == pytest.approx(FAMILY.ratio(FAMILY.s_lowest_ratio()), rel=1e-9)
+    # R is stationary at its minimum, so k there is ill-conditioned: a relative error
+    # dR/R ~ 1e-10 (the solver's tolerance) moves s, hence k, by ~ sqrt(1e-10).
+    assert k2 == pytest.approx(FAMILY.k(FAMILY.s_lowest_ratio()), rel=2e-5)
+    # Interior points sit on their ε bounds, evenly spread between the ends.
+    eps = [p.epsilon for p in front.points[1:-1]]
+    assert np.allclose(np.diff(eps), (r2 - r1) / 8, rtol=1e-9)
+    assert np.allclose(front.values[1:-1, 1], eps, rtol=1e-9)
+
+
+def test_endpoints_equal_single_objective_optima(sys_h_front):
+    problem = kinematic_problem()
+    for end, name in zip(sys_h_front.ends, ("lightest", "min_link_mass_ratio"), strict=True):
+        optimum = solve(problem.with_changes(objective=name), starts=STARTS, seed=0)
+        index = sys_h_front.objectives.index(name)
+        assert end.values[index] == pytest.approx(optimum.best.objective, rel=1e-9)
+    assert sys_h_front.points[0].role == "end:f1" and sys_h_front.points[-1].role == "end:f2"
+
+
+def test_no_returned_point_is_dominated(sys_h_front):
+    assert dominated(sys_h_front.values, sys_h_front.senses) == []
+    assert sys_h_front.dominated == ()
+
+
+def test_either_order_gives_the_same_front(sys_h_front):
+    reverse = pareto(
+        kinematic_problem(), ("min_link_mass_ratio", "lightest"), points=9, starts=STARTS
+    )
+    assert reverse.status == SOLVED
+    assert reverse.values[0] == pytest.approx(sys_h_front.values[-1][::-1], rel=1e-8)
+    assert reverse.values[-1] == pytest.approx(sys_h_front.values[0][::-1], rel=1e-8)
+    for ratio, k in reverse.values:  # traced the other way, still on the analytic front
+        assert k == pytest.approx(FAMILY.k_on_front(ratio), rel=1e-8)
+    assert dominated(reverse.values, reverse.senses) == []
+
+
+@pytest.fixture
+def shank_mass_objective(monkeypatch):
+    """A maximised test objective (the registry is open): the shank mass s."""
+    objective = Objective("shank_mass", "shank mass m2a + m2b (kg)", "max", lambda p: p["m2a"] + p["m2b"])  # fmt: skip
+    monkeypatch.setitem(OBJECTIVES, "shank_mass", objective)
+    return objective
+
+
+@pytest.mark.parametrize("order", [("shank_mass", "lightest"), ("lightest", "shank_mass")])
+def test_max_sense_front_is_analytic(shank_mass_objective, order):
+    problem = kinematic_problem()
+    front = pareto(problem, order, points=7, starts=STARTS)
+    assert front.status == SOLVED and len(front) == 7
+    assert front.senses == tuple(OBJECTIVES[n].sense for n in order)
+    assert dominated(front.values, front.senses) == []
+    thigh_cap = problem.bounds["m1a"][1] + problem.bounds["m1b"][1]
+    s_max = brentq(lambda s: FAMILY.g(s) - thigh_cap, FAMILY.s_min, FAMILY.f / FAMILY.l1**2 - 1e-12, xtol=1e-15)  # fmt: skip
+    by_name = [dict(zip(order, v, strict=True)) for v in front.values]
+    for values in by_name:  # on the front, the lightest leg for its shank mass
+        s = values["shank_mass"]
+        assert FAMILY.s_min * (1 - 1e-9) <= s <= s_max * (1 + 1e-9)
+        assert values["lightest"] == pytest.approx(FAMILY.k(s), rel=1e-8)
+    ends = {n: by_name[0 if order[0] == n else -1] for n in order}
+    assert ends["shank_mass"]["shank_mass"] == pytest.approx(s_max, rel=1e-9)
+    assert ends["lightest"]["lightest"] == pytest.approx(FAMILY.k(FAMILY.s_min), rel=1e-9)
+    # the maximised end equals its single-objective optimum
+    best = solve(problem.with_changes(objective="shank_mass"), starts=STARTS, seed=0).best
+    assert ends["shank_mass"]["shank_mass"] == pytest.approx(best.objective, rel=1e-9)
+
+
+# -- the collapsed range --------------------------------------------------------------------
+@pytest.mark.parametrize(
+    "order", [("lightest", "max_distal_mass"), ("max_distal_mass", "lightest")]
+)
+def test_collapsed_range_under_the_full_set(order):
+    """Under the full set k is fixed, so every equivalent leg is equally light: one design
+    (the largest foot mass, m2b = d^2/a with the rest of the shank at the knee) is optimal
+    for both objectives."""
+    front = pareto(full_problem(), order, points=6, starts=STARTS)
+    assert front.status == COLLAPSED and front.collapsed and front.success
+    assert len(front) == 1 and front.ends[0] is front.ends[1]
+    assert "collapses" in front.message
+    values = dict(zip(order, front.points[0].values, strict=True))
+    assert values["lightest"] == pytest.approx(SYS_H.total_mass, rel=1e-12)
+    assert values["max_distal_mass"] == pytest.approx(FAMILY.d**2 / FAMILY.a, rel=1e-8)
+    optimum = solve(full_problem().with_changes(objective="max_distal_mass"), starts=STARTS, seed=0)
+    assert values["max_distal_mass"] == pytest.approx(optimum.best.objective, rel=1e-9)
+    assert Coefficients.of(SYS_H).max_relative_residual(front.points[0].design.coefficients) <= 1e-8
+
+
+def test_kinematic_lightest_is_also_the_largest_foot_mass():
+    """Kinematic set: the lightest shank is one point, all foot (m2b = d^2/a), which is the
+    largest foot mass any shank with these moments can carry, so this pair collapses too."""
+    front = pareto(kinematic_problem(), ("lightest", "max_distal_mass"), points=5, starts=STARTS)
+    assert front.collapsed
+    k, m2b = front.points[0].values
+    assert k == pytest.approx(FAMILY.k(FAMILY.s_min), rel=1e-9)
+    assert m2b == pytest.approx(FAMILY.s_min, rel=1e-8)
+
+
+# -- failures, fallbacks, bookkeeping -------------------------------------------------------
+def test_failed_warm_starts_fall_back_to_multistart(monkeypatch):
+    """Every warm-started solve (starts=0) is made to fail: each sweep point then comes from
+    the multistart fallback and the front is still the analytic one."""
+    real_solve = pareto_module.solve
+
+    def failing_warm(problem, **kwargs):
+        run = real_solve(problem, **kwargs)
+        if kwargs.get("starts") == 0:
+            run.designs, run.status, run.message = [], "failed", "forced failure (test)"
+        return run
+
+    monkeypatch.setattr(pareto_module, "solve", failing_warm)
+    front = pareto(
+        kinematic_problem(), ("lightest", "min_link_mass_ratio"), points=5, starts=STARTS
+    )
+    assert front.status == SOLVED and len(front) == 5 and not front.failures
+    assert [p.start for p in front.points[1:-1]] == ["fallback"] * 3
+    assert front.stats.warm_failures == front.stats.warm_starts > 0
+    assert front.stats.fallbacks == front.stats.warm_starts
+    for ratio_value, k in (p.values[::-1] for p in front.points):
+        assert k == pytest.approx(FAMILY.k_on_front(ratio_value), rel=1e-8)
+
+
+def test_a_bound_without_solution_is_reported_and_skipped(monkeypatch):
+    real_solve = pareto_module.solve
+    calls = {"n": 0}
+
+    def fail_one_bound(problem, **kwargs):
+        run = real_solve(problem, **kwargs)
+        bounds = kwargs.get("objective_bounds") or {}
+        high = bounds.get("min_link_mass_ratio", (None, None))[1]
+        if high is not None and abs(high - 2.0937) < 0.1:  # the middle ε of 5 points
+            calls["n"] += 1
+            run.designs, run.status, run.message = [], "failed", "forced failure (test)"
+        return run
+
+    monkeypatch.setattr(pareto_module, "solve", fail_one_bound)
+    front = pareto(
+        kinematic_problem(), ("lightest", "min_link_mass_ratio"), points=5, starts=STARTS
+    )
+    assert calls["n"] == 2  # the warm start and the fallback
+    assert front.status == SOLVED and len(front) == 4
+    assert len(front.failures) == 1 and front.failures[0].role == "sweep"
+    assert front.failures[0].epsilon == pytest.approx(sum(front.values[[0, -1], 1]) / 2)
+    assert "1 solve(s) found no design" in front.message
+    assert front.stats.failed == 1
+
+
+def test_infeasible_problem_is_reported_not_raised():
+    problem = kinematic_problem(bounds={"m2a": (0.0, 0.1), "m2b": (0.0, 0.1)})  # d unreachable
+    front = pareto(problem, ("lightest", "min_link_mass_ratio"), points=4, starts=4)
+    assert front.status == INFEASIBLE and not front.success
+    assert front.points == () and front.ends is None
+    assert front.failures[0].role == "end:f1"
+    assert "infeasible" in front.message
+
+
+def test_same_seed_same_front(sys_h_front):
+    again = pareto(
+        kinematic_problem(), ("lightest", "min_link_mass_ratio"), points=9, starts=STARTS
+    )
+    # The objective values are unique; the legs need not be (the equivalent family is
+    # 4-D), and the first cvxpy LP of a process differs from later ones by ~1e-14, which
+    # IPOPT may turn into another member of the family.  So compare the values.
+    assert again.values == pytest.approx(sys_h_front.values, rel=1e-9)
+    eps = [p.epsilon for p in sys_h_front.points[1:-1]]
+    assert [p.epsilon for p in again.points[1:-1]] == pytest.approx(eps, rel=1e-9)
+
+
+def test_statistics_and_documents(sys_h_front):
+    stats = sys_h_front.stats
+    assert stats.points_requested == 9 and stats.failed == 0
+    assert stats.solves == len(sys_h_front.runs) >= 9
+    assert stats.ipopt_runs == sum(len(r.attempts) for r in sys_h_front.runs)
+    assert stats.total_time > 0
+    document = sys_h_front.to_dict()
+    assert [o["name"] for o in document["objectives"]] == ["lightest", "min_link_mass_ratio"]
+    assert [o["sense"] for o in document["objectives"]] == ["min", "min"]
+    assert len(document["points"]) == 9
+    assert document["reference"]["values"]["lightest"] == pytest.approx(11.0)
+    assert document["reference"]["values"]["min_link_mass_ratio"] == pytest.approx(7.5 / 3.5)
+    lines = sys_h_front.to_csv().splitlines()
+    assert lines[0] == "lightest,min_link_mass_ratio," + ",".join(limbtwin.PARAMETER_NAMES)
+    assert len(lines) == 10
+    first = [float(v) for v in lines[1].split(",")]
+    assert first[:2] == pytest.approx(list(sys_h_front.values[0]), rel=1e-15)
+    assert Leg.from_vector(first[2:]) == sys_h_front.points[0].leg
+
+
+@pytest.mark.parametrize(
+    ("objectives", "points", "match"),
+    [
+        (("lightest", "nonsense"), 5, "unknown objective 'nonsense'"),
+        (("lightest", "lightest"), 5, "must differ"),
+        (("lightest",), 5, "pair"),
+        ("lightest", 5, "pair"),
+        (("lightest", "min_link_mass_ratio"), 1, "points must be an integer >= 2"),
+        (("lightest", "min_link_mass_ratio"), 2.5, "points must be an integer >= 2"),
+    ],
+)
+def test_bad_arguments_are_rejected(objectives, points, match):
+    with pytest.raises(ValueError, match=match):
+        pareto(kinematic_problem(), objectives, points)
+
+
+def test_public_api():
+    assert limbtwin.pareto is pareto
+    assert limbtwin.ParetoFront is ParetoFront
+    assert math.isclose(FAMILY.l1, 0.6) and math.isclose(FAMILY.l2, 0.5)
