@@ -142,8 +142,8 @@ def lp_masses(x: np.ndarray, problem, cost: np.ndarray) -> np.ndarray | None:
 
 
 def generate_starts(problem, n: int, seed: int, initial_guesses=()) -> list[Start]:
-    """The caller's guesses first, then ``n`` starts: Sobol points over the bounds, every
-    second one with its masses replaced by the LP's masses at its (projected) lengths."""
+    """The caller's guesses first, then ``n`` starts: Sobol points over the bounds, the
+    second half with their masses replaced by the LP's masses at their (projected) lengths."""
     lower, upper = np.array(problem.lower), np.array(problem.upper)
     fixed = np.array([problem.fixed.get(k, 0.0) for k in PARAMETER_NAMES])
     fixed_mask = np.array([k in problem.fixed for k in PARAMETER_NAMES])
@@ -158,11 +158,12 @@ def generate_starts(problem, n: int, seed: int, initial_guesses=()) -> list[Star
     points = sobol_points(lower[free], upper[free], n, seed)
     rng = np.random.default_rng([seed, 1])
     costs = rng.uniform(-1.0, 1.0, size=(n, len(MASS_NAMES)))
+    n_sobol = n - n // 2  # the first half of a Sobol sequence is itself well balanced
     for i, point in enumerate(points):
         x = fixed.copy()
         x[free] = point
         kind = "sobol"
-        if i % 2 == 1:
+        if i >= n_sobol:
             projected = project_lengths(x, problem)
             masses = lp_masses(projected, problem, costs[i])
             if masses is not None:

@@ -1,0 +1,246 @@
+"""The multistart design solve: feasibility of every design, fixed parameters, determinism,
+infeasible problems, objective bounds and warm starts (issue 4)."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+import pytest
+
+from limbtwin.coefficients import Coefficients
+from limbtwin.design import INFEASIBLE, SOLVED, DesignRun, solve
+from limbtwin.design.nlp import DesignNlp
+from limbtwin.design.starts import generate_starts, lp_masses, mass_matrix, project_lengths
+from limbtwin.leg import MASS_NAMES, PARAMETER_NAMES, Leg
+from limbtwin.objectives import OBJECTIVES, register_objective
+from limbtwin.problem import DesignProblem
+
+LIGHTEST = DesignProblem.from_toml("problems/sys_h_lightest.toml")
+TRANSTIBIAL = DesignProblem.from_toml("problems/transtibial.toml")
+SYS_H = LIGHTEST.reference
+
+# Closed-form lower bound on the Sys H total mass under the kinematic set
+# (tests/test_design_optima.py derives it): d^2/a + T1^2/T2.
+K_STAR = 9.834625322997422
+
+
+@pytest.fixture(scope="module")
+def runs() -> dict[str, DesignRun]:
+    problems = {
+        "lightest": LIGHTEST,
+        "min_ratio": DesignProblem.from_toml("problems/sys_h_min_ratio.toml"),
+        "full": DesignProblem.from_toml("problems/sys_h_full_max_distal.toml"),
+        "transtibial": TRANSTIBIAL,
+    }
+    return {name: solve(p, progress=False) for name, p in problems.items()}
+
+
+def check_design(design, problem, objective_bounds=None):
+    """Independent checks of one returned design against its problem."""
+    leg = design.leg
+    x = leg.to_vector()
+    low, high = np.array(problem.lower), np.array(problem.upper)
+    assert np.all(x >= low) and np.all(x <= high), "bounds hold exactly"
+    assert leg.l1a + leg.l1b <= leg.l1 * (1 + 1e-12)
+    assert leg.l2a + leg.l2b <= leg.l2 * (1 + 1e-12)
+    ref, got = Coefficients.of(problem.reference), Coefficients.of(leg)
+    for name in problem.match:
+        assert abs(got[name] - ref[name]) <= 1e-8 * abs(ref[name])
+    for name, value in problem.fixed.items():
+        assert getattr(leg, name) == value, "fixed parameters are exactly fixed"
+    for name, (lo, hi) in (objective_bounds or {}).items():
+        value = OBJECTIVES[name].value(leg)
+        assert lo is None or value >= lo * (1 - 1e-9)
+        assert hi is None or value <= hi * (1 + 1e-9)
+    assert design.objective == pytest.approx(OBJECTIVES[problem.objective].value(leg), rel=1e-15)
+
+
+@pytest.mark.parametrize("name", ["lightest", "min_ratio", "full", "transtibial"])
+def test_every_design_is_feasible_and_sorted(runs, name):
+    run = runs[name]
+    assert run.status == SOLVED and run.success, run.message
+    assert run.converged + run.failed == run.starts
+    assert run.converged >= run.starts // 2
+    objective = OBJECTIVES[run.problem.objective]
+    keys = [objective.sort_key(d.objective) for d in run.designs]
+    assert keys == sorted(keys)
+    for design in run.designs:
+        check_design(design, run.problem)
+        assert design.success and design.status in ("Solve_Succeeded", "Solved_To_Acceptable_Level")
+        assert design.max_rel_residual <= 1e-8
+        assert design.iterations > 0 and design.solve_time > 0
+    # Merged duplicates: designs are pairwise distinct.
+    vectors = np.array([d.leg.to_vector() for d in run.designs])
+    for i in range(len(vectors)):
+        for j in range(i):
+            assert np.max(np.abs(vectors[i] - vectors[j])) > 1e-9
+
+
+def test_lightest_sys_h_beats_the_papers_grid(runs):
+    best = runs["lightest"].best
+    assert best.objective == pytest.approx(K_STAR, rel=1e-8)
+    assert (SYS_H.total_mass - best.leg.total_mass) / SYS_H.total_mass > 0.10
+    # All its mass sits in single points on each link, so one mass of each pair is zero
+    # or the pair coincides: the design reports what is active.
+    assert best.active_bounds
+
+
+def test_transtibial_keeps_the_thigh_and_matches_forces(runs):
+    run = runs["transtibial"]
+    for design in run.designs:
+        for name in ("m1a", "l1a", "m1b", "l1b", "l1", "l2"):
+            assert getattr(design.leg, name) == getattr(SYS_H, name)
+        # The thigh and l1 fixed force the prosthesis to the healthy shank mass.
+        assert design.leg.shank_mass == pytest.approx(SYS_H.shank_mass, rel=1e-9)
+    # Lightest foot: m2b on its lower bound (0.8 kg).
+    assert run.best.objective == pytest.approx(0.8, abs=1e-7)
+    assert "m2b=low" in run.best.active_bounds
+
+
+def test_same_seed_same_answer_and_other_seeds_same_optimum():
+    first = solve(LIGHTEST, starts=16, seed=3, progress=False)
+    second = solve(LIGHTEST, starts=16, seed=3, progress=False)
+    assert [d.leg for d in first.designs] == [d.leg for d in second.designs]
+    assert [d.start_index for d in first.designs] == [d.start_index for d in second.designs]
+    other = solve(LIGHTEST, starts=16, seed=4, progress=False)
+    assert other.best.objective == pytest.approx(first.best.objective, rel=1e-9)
+    starts_a = generate_starts(LIGHTEST, 16, 3)
+    starts_b = generate_starts(LIGHTEST, 16, 4)
+    assert not np.allclose(starts_a[0].x, starts_b[0].x)
+
+
+def test_starts_spread_over_the_bounds_and_lp_starts_are_feasible():
+    starts = generate_starts(LIGHTEST, 64, 0)
+    assert len(starts) == 64
+    x = np.array([s.x for s in starts])
+    low, high = np.array(LIGHTEST.lower), np.array(LIGHTEST.upper)
+    assert np.all(x >= low) and np.all(x <= high)
+    sobol = x[[s.kind == "sobol" for s in starts]]
+    # Sobol points cover every coordinate's range (each half of every interval is visited).
+    mid = 0.5 * (low + high)
+    assert np.all((sobol < mid).any(axis=0)) and np.all((sobol > mid).any(axis=0))
+    ref = Coefficients.of(SYS_H)
+    for start in starts:
+        if start.kind == "lp":
+            leg = Leg.from_vector(start.x)
+            assert leg.l1 == pytest.approx(ref.b / ref.d) and leg.l1 + leg.l2 == pytest.approx(
+                ref.h
+            )
+
+
+def test_lp_finds_exact_masses_at_the_reference_lengths():
+    """At Sys H's own lengths, the masses that match every linear coefficient are Sys H's."""
+    masses = lp_masses(SYS_H.to_vector(), LIGHTEST, np.zeros(4))
+    expected = np.array([getattr(SYS_H, n) for n in MASS_NAMES])
+    np.testing.assert_allclose(masses, expected, rtol=1e-6)
+    # The LP matrix is exact: coefficients = A @ masses.
+    A = mass_matrix(SYS_H.to_vector(), ("a", "b", "d", "e", "f", "k", "s"))
+    ref = Coefficients.of(SYS_H)
+    np.testing.assert_allclose(A @ expected, [ref[n] for n in "abdefks"], rtol=1e-14)
+    projected = project_lengths(np.array(LIGHTEST.upper), LIGHTEST)
+    assert projected[PARAMETER_NAMES.index("l1")] == pytest.approx(ref.b / ref.d)
+
+
+def test_solver_is_built_once_per_structure():
+    a = DesignNlp(LIGHTEST)
+    b = DesignNlp(LIGHTEST.with_changes(seed=5, bounds={"m2b": (0.1, 2.9)}))
+    assert a.solver is b.solver
+    c = DesignNlp(LIGHTEST.with_changes(objective="max_distal_mass"))
+    assert c.solver is not a.solver
+    d = DesignNlp(LIGHTEST, objective_bounds={"lightest": (None, 10.5)})
+    e = DesignNlp(LIGHTEST, objective_bounds={"lightest": (None, 10.0)})
+    assert d.solver is e.solver and d.solver is not a.solver
+
+
+def test_redundant_coefficients_are_left_out_of_the_nlp():
+    """Thigh and l1 fixed: e, f, k, s all pin the shank mass; b = l1 d.  Only one of each
+    group enters the NLP (IPOPT cannot take more equalities than free variables)."""
+    nlp = DesignNlp(TRANSTIBIAL)
+    assert set(nlp.structure.redundant) == {"d", "f", "k", "s"}  # d = b / l1 follows from b
+    equalities = [name for kind, name in nlp.symbols.kinds if kind == "coefficient"]
+    assert equalities == ["a", "b", "e"]  # h is constant (l1, l2 fixed), checked numerically
+
+
+def test_objective_bounds_and_warm_starts():
+    """The epsilon-constraint hook: bound another objective and start from given legs."""
+    bounds = {"max_distal_mass": (None, 2.0)}
+    run = solve(LIGHTEST, starts=16, objective_bounds=bounds, progress=False)
+    assert run.success
+    for design in run.designs:
+        check_design(design, LIGHTEST, bounds)
+    assert run.best.leg.m2b == pytest.approx(2.0, rel=1e-7)  # the bound is active...
+    assert "max_distal_mass=high" in run.best.active_inequalities
+    assert run.best.objective > K_STAR  # ...and costs mass
+    warm = solve(
+        LIGHTEST, starts=0, objective_bounds={"max_distal_mass": (None, 1.9)},
+        initial_guesses=[run.best.leg], progress=False,
+    )  # fmt: skip
+    assert warm.success and warm.starts == 1
+    assert warm.designs[0].start_kind == "guess"
+    assert warm.best.objective > run.best.objective
+    with pytest.raises(ValueError, match="nothing to solve"):
+        solve(LIGHTEST, starts=0)
+    with pytest.raises(KeyError, match="unknown objective"):
+        solve(LIGHTEST, starts=2, objective_bounds={"cheapest": (0, 1)})
+
+
+@pytest.mark.parametrize(
+    ("problem", "objective_bounds", "words"),
+    [
+        # A total-mass cap below the closed-form minimum 9.8346 kg.
+        (LIGHTEST, {"lightest": (None, 9.5)}, "lightest <= 9.5"),
+        # A shank-mass cap below what any equivalent shank needs (d^2/a = 2.73 kg).
+        (LIGHTEST.with_changes(bounds={"m2a": (0.0, 1.2), "m2b": (0.0, 1.2)}), None, "m2"),
+        # A transtibial shank lighter than the healthy one under the full set.
+        (TRANSTIBIAL.with_changes(bounds={"m2a": (0.5, 1.5), "m2b": (0.8, 1.5)}), None, "m2"),
+    ],
+    ids=["mass-cap", "shank-cap", "transtibial-light"],
+)
+def test_infeasible_problems_are_reported_not_raised(problem, objective_bounds, words):
+    run = solve(problem, starts=8, objective_bounds=objective_bounds, progress=False)
+    assert run.status == INFEASIBLE and not run.success
+    assert run.designs == [] and run.best is None
+    assert run.converged == 0 and run.failed == run.starts
+    assert "infeasible" in run.message and words in run.message
+    least = run.least_violating
+    assert least is not None and least.max_rel_residual > 1e-6
+    # The least-violating design respects the hard constraints.
+    x = least.leg.to_vector()
+    assert np.all(x >= np.array(problem.lower)) and np.all(x <= np.array(problem.upper))
+    json.dumps(run.to_dict())
+
+
+def test_open_objective_registry():
+    @register_objective("test_max_foot_lever", "foot mass distance from the knee (m)", "max")
+    def _(p):
+        return p["l2a"] + p["l2b"]
+
+    try:
+        problem = TRANSTIBIAL.with_changes(objective="test_max_foot_lever")
+        run = solve(problem, starts=8, progress=False)
+        assert run.success
+        lever = run.best.leg.l2a + run.best.leg.l2b
+        assert run.best.objective == pytest.approx(lever)
+        # Two-point shank (mass s, moments d, a): with mean mu = d/s, variance v = a/s - mu^2
+        # and t = mu - x_a, the foot mass m2b = s t^2/(t^2 + v) sits at y = mu + v/t.  y
+        # grows as t shrinks, and t is smallest where m2b reaches its lower bound 0.8 kg.
+        ref = Coefficients.of(SYS_H)
+        mu, v = ref.d / ref.s, ref.a / ref.s - (ref.d / ref.s) ** 2
+        t = np.sqrt(0.8 * v / (ref.s - 0.8))
+        assert lever == pytest.approx(mu + v / t, rel=1e-7)
+        assert run.best.leg.m2b == pytest.approx(0.8, rel=1e-7)
+    finally:
+        del OBJECTIVES["test_max_foot_lever"]
+
+
+def test_results_serialise(runs):
+    document = runs["lightest"].to_dict()
+    text = json.dumps(document)
+    back = json.loads(text)
+    assert back["status"] == "solved"
+    assert back["designs"][0]["leg"] == runs["lightest"].best.leg.to_dict()
+    for key in ("coefficients", "objective", "max_rel_residual", "status", "active_bounds"):
+        assert key in back["designs"][0]
+    for key in ("converged", "failed", "total_time", "starts", "seed"):
+        assert key in back

@@ -1,0 +1,176 @@
+"""DesignProblem: the strict problem-file schema (DESIGN.md §7, issue 4 item 1)."""
+
+from __future__ import annotations
+
+import copy
+import dataclasses
+import math
+from pathlib import Path
+
+import pytest
+
+from limbtwin._toml import FileFormatError, dumps_toml, read_toml
+from limbtwin.coefficients import FULL, KINEMATIC
+from limbtwin.leg import PARAMETER_NAMES, Leg
+from limbtwin.problem import DesignProblem
+
+PROBLEMS = sorted(Path("problems").glob("sys_h_*.toml")) + [Path("problems/transtibial.toml")]
+SYS_H = Leg.from_toml("problems/sys_h.toml")
+
+
+def base_document() -> dict:
+    return {
+        "name": "test problem",
+        "reference": SYS_H.to_dict(),
+        "match": {"coefficients": "kinematic"},
+        "objective": {"kind": "lightest"},
+    }
+
+
+def error_for(document) -> FileFormatError:
+    with pytest.raises(FileFormatError) as info:
+        DesignProblem.from_mapping(document)
+    return info.value
+
+
+@pytest.mark.parametrize("path", PROBLEMS, ids=lambda p: p.name)
+def test_bundled_problems_load(path):
+    problem = DesignProblem.from_toml(path)
+    assert problem.reference == SYS_H
+    assert problem.scenario is not None
+    assert math.isclose(problem.scenario.theta1, math.radians(-30.0))
+    assert problem.source == str(path)
+
+
+def test_defaults_are_the_papers():
+    problem = DesignProblem.from_mapping(base_document())
+    assert problem.starts == 64 and problem.seed == 0
+    assert problem.match == KINEMATIC
+    for name in PARAMETER_NAMES:
+        assert problem.bounds[name] == (0.0, 2.0 * getattr(SYS_H, name))
+    assert problem.fixed == {}
+    assert problem.free_names == PARAMETER_NAMES
+    assert problem.scenario is None
+
+
+def test_match_sets_and_lists():
+    doc = base_document()
+    doc["match"]["coefficients"] = "full"
+    assert DesignProblem.from_mapping(doc).match == FULL
+    doc["match"]["coefficients"] = ["s", "a", "d"]
+    assert DesignProblem.from_mapping(doc).match == ("a", "d", "s")  # canonical order
+
+
+def test_fixed_parameters_leave_the_free_set():
+    doc = base_document()
+    doc["fixed"] = {"m1a": 4.0, "l1": 0.6}
+    problem = DesignProblem.from_mapping(doc)
+    assert problem.fixed == {"m1a": 4.0, "l1": 0.6}
+    assert "m1a" not in problem.free_names and "l1" not in problem.free_names
+    assert len(problem.free_names) == 8
+
+
+@pytest.mark.parametrize(
+    ("mutate", "key", "words"),
+    [
+        (lambda d: d.update(colour="red"), "colour", "unknown key"),
+        (lambda d: d["match"].update(set="full"), "match.set", "unknown key"),
+        (lambda d: d["objective"].update(sense="max"), "objective.sense", "unknown key"),
+        (lambda d: d.update(solver={"tries": 3}), "solver.tries", "unknown key"),
+        (lambda d: d.update(bounds={"m9": [0, 1]}), "bounds.m9", "unknown parameter"),
+        (lambda d: d.update(fixed={"mass": 1.0}), "fixed.mass", "unknown parameter"),
+        (lambda d: d["reference"].update(m3=1.0), "reference.m3", "unknown parameter"),
+        (lambda d: d["reference"].pop("l2"), "reference.l2", "missing"),
+        (lambda d: d.pop("reference"), "reference", "missing"),
+        (lambda d: d["reference"].update(m1a=-1.0), "reference.m1a", ">= 0"),
+        (lambda d: d.update(bounds={"m2b": [3.0, 0.1]}), "bounds.m2b", "did you swap the bounds"),
+        (lambda d: d.update(bounds={"m2b": [0.1]}), "bounds.m2b", "pair"),
+        (lambda d: d.update(bounds={"m2b": "0.1..3"}), "bounds.m2b", "pair"),
+        (lambda d: d.update(bounds={"m2b": [0.1, "3"]}), "bounds.m2b", "number"),
+        (lambda d: d.update(bounds={"m2b": [-1.0, 3.0]}), "bounds.m2b", ">= 0"),
+        (lambda d: d.update(bounds={"l1": [0.0, 0.0]}), "bounds.l1", "> 0"),
+        (lambda d: d.update(fixed={"m1a": 9.0}), "fixed.m1a", "outside its bounds"),
+        (
+            lambda d: d.update(bounds={"m1a": [1.0, 2.0]}, fixed={"m1a": 0.5}),
+            "fixed.m1a",
+            "outside its bounds",
+        ),
+        (lambda d: d.update(fixed={"m1a": "heavy"}), "fixed.m1a", "number"),
+        (lambda d: d.update(fixed={"m1a": True}), "fixed.m1a", "number"),
+        (lambda d: d["match"].update(coefficients=["a", "z"]), "match.coefficients", "'z'"),
+        (lambda d: d["match"].update(coefficients="kinetic"), "match.coefficients", "kinetic"),
+        (lambda d: d["match"].update(coefficients=3), "match.coefficients", "must be"),
+        (lambda d: d["objective"].update(kind="cheapest"), "objective.kind", "cheapest"),
+        (lambda d: d["objective"].update(kind=1), "objective.kind", "string"),
+        (lambda d: d.update(solver={"starts": "64"}), "solver.starts", "integer"),
+        (lambda d: d.update(solver={"starts": 6.5}), "solver.starts", "integer"),
+        (lambda d: d.update(solver={"starts": 0}), "solver.starts", ">= 1"),
+        (lambda d: d.update(solver={"seed": -3}), "solver.seed", ">= 0"),
+        (lambda d: d.update(match="kinematic"), "match", "table"),
+        (lambda d: d.update(name=5), "name", "string"),
+        (lambda d: d.update(scenario={"theta1_deg": -30, "duration": 3, "spin": 1}), "scenario.spin", "unknown"),
+        (lambda d: d.update(scenario={"theta1_deg": -30, "duration": -1.0}), "scenario.duration", "> 0"),
+        (
+            lambda d: d.update(bounds={"l1a": [0.5, 0.6], "l1b": [0.5, 0.6], "l1": [0.5, 0.9]}),
+            "bounds.l1a",
+            "exceed",
+        ),
+    ],
+)  # fmt: skip
+def test_bad_documents_name_the_key(mutate, key, words):
+    doc = copy.deepcopy(base_document())
+    mutate(doc)
+    err = error_for(doc)
+    assert err.key == key, str(err)
+    assert words in str(err)
+
+
+def test_swapped_bounds_message_suggests_the_fix():
+    doc = base_document()
+    doc["bounds"] = {"m2b": [3.0, 0.1]}
+    assert "write [0.1, 3]" in str(error_for(doc))
+
+
+def test_errors_from_files_name_the_file(tmp_path):
+    doc = base_document()
+    doc["bounds"] = {"m2b": [3.0, 0.1]}
+    path = tmp_path / "bad.toml"
+    path.write_text(dumps_toml(doc))
+    with pytest.raises(FileFormatError) as info:
+        DesignProblem.from_toml(path)
+    assert info.value.path == path
+    assert str(path) in str(info.value) and "bounds.m2b" in str(info.value)
+    with pytest.raises(FileFormatError, match="no such file"):
+        DesignProblem.from_toml(tmp_path / "missing.toml")
+
+
+def test_round_trip_through_toml_text(tmp_path):
+    doc = read_toml("problems/transtibial.toml")
+    path = tmp_path / "p.toml"
+    path.write_text(dumps_toml(doc))
+    assert DesignProblem.from_toml(path) == DesignProblem.from_toml("problems/transtibial.toml")
+
+
+def test_problem_is_immutable_and_with_changes_validates():
+    problem = DesignProblem.from_toml("problems/sys_h_lightest.toml")
+    with pytest.raises(dataclasses.FrozenInstanceError):
+        problem.objective = "max_distal_mass"  # type: ignore[misc]
+    with pytest.raises(TypeError):
+        problem.bounds["m1a"] = (0.0, 1.0)  # type: ignore[index]
+    changed = problem.with_changes(objective="max_distal_mass", bounds={"m2b": (0.5, 2.0)})
+    assert changed.objective == "max_distal_mass"
+    assert changed.bounds["m2b"] == (0.5, 2.0)
+    assert changed.bounds["m1a"] == problem.bounds["m1a"]
+    assert problem.objective == "lightest" and problem.bounds["m2b"] == (0.0, 3.0)
+    with pytest.raises(FileFormatError, match="did you swap"):
+        problem.with_changes(bounds={"m2b": (2.0, 0.5)})
+    with pytest.raises(FileFormatError):
+        problem.with_changes(objective="nope")
+    with pytest.raises(TypeError, match="no field"):
+        problem.with_changes(objectve="lightest")
+
+
+def test_constructor_validates_like_the_file_reader():
+    with pytest.raises(FileFormatError) as info:
+        DesignProblem(name="x", reference=SYS_H, match="kinematic", fixed={"m2b": 99.0})
+    assert info.value.key == "fixed.m2b"
