@@ -242,7 +242,9 @@ def two_point_realisation(M, S1, S2, x, split=(0.0, math.inf)):
     M, S1, S2, x = np.broadcast_arrays(*(np.asarray(v, dtype=float) for v in (M, S1, S2, x)))
     with np.errstate(divide="ignore", invalid="ignore"):
         mu = S1 / M
-        single = (M * S2 - S1 * S1) <= SINGLE_POINT_RTOL * S1 * S1
+        spread = M * S2 - S1 * S1  # = M^2 v >= 0 for any real link (Cauchy-Schwarz)
+        single = np.abs(spread) <= SINGLE_POINT_RTOL * S1 * S1
+        impossible = (spread < 0) & ~single
         lever = S1 - M * x  # = M t
         y = np.where(single, mu, (S2 - S1 * x) / lever)
         mb = lever / (y - x)
@@ -251,6 +253,8 @@ def two_point_realisation(M, S1, S2, x, split=(0.0, math.inf)):
         mb = np.where(single, M, mb)
         mb = np.where(at_mu, M - np.maximum(split[0], M - split[1]), mb)
         ma = M - mb
+        nan = np.nan
+        ma, mb, y = (np.where(impossible, nan, a) for a in (ma, mb, y))
     return ma, x, mb, y - x
 
 
@@ -269,14 +273,22 @@ def _root(fun, a: float, b: float) -> float:
     return brentq(fun, a, b, xtol=4e-16 * scale, rtol=8.9e-16, maxiter=200)
 
 
-def _feasible_set(margin, lo: float, hi: float, n: int = 257) -> list[tuple[float, float]]:
+def _feasible_set(
+    margin, lo: float, hi: float, n: int = 257, extra: Sequence[float] = ()
+) -> list[tuple[float, float]]:
     """Sub-intervals of ``[lo, hi]`` where the continuous ``margin`` (vectorised) is >= 0:
-    sign changes on an ``n``-point grid, each end refined by ``brentq``."""
+    sign changes on an ``n``-point grid (plus the ``extra`` points, e.g. the margin's
+    maximiser, so that an interval narrower than the grid is not missed), each end refined
+    by ``brentq``."""
     if not lo <= hi:
         return []
     if lo == hi:
         return [(lo, hi)] if margin(np.array([lo]))[0] >= 0 else []
     grid = np.linspace(lo, hi, n)
+    inner = [p for p in extra if lo < p < hi and math.isfinite(p)]
+    if inner:
+        grid = np.unique(np.concatenate([grid, inner]))
+        n = len(grid)
     values = margin(grid)
     inside = values >= 0
 
@@ -299,6 +311,12 @@ def _feasible_set(margin, lo: float, hi: float, n: int = 257) -> list[tuple[floa
 def _maximise(fun, intervals, n: int = 129) -> tuple[float, float]:
     """Global max of a scalar ``fun`` over a union of intervals: grid, then bounded Brent
     around the best grid point.  Returns ``(argmax, max)``."""
+    raw = fun
+
+    def fun(q):  # Brent needs finite values: infeasible points get a huge negative value
+        value = raw(q)
+        return value if math.isfinite(value) else -1e30
+
     best_p, best_v = math.nan, -math.inf
     for a, b in intervals:
         grid = np.linspace(a, b, n) if b > a else np.array([a])
@@ -679,6 +697,7 @@ class _KinematicSlices:
         self.s_box = (s_lo, s_hi)
         (a_lo, a_hi), (b_lo, b_hi) = bounds["m1a"], bounds["m1b"]
         self.m_box = (a_lo + b_lo, a_hi + b_hi)
+        self._m_cache: dict[float, list[tuple[float, float]]] = {}
 
     def thigh(self, s, M1):
         return (M1, self.c.e - s * self.l1, self.c.f - s * self.l1**2)
@@ -695,8 +714,17 @@ class _KinematicSlices:
 
     def m_set(self, s: float) -> list[tuple[float, float]]:
         """Feasible thigh masses at shank mass ``s``."""
-        low = self.m_low(s)
-        return _feasible_set(lambda m: self.thigh_margin(s, m), low, self.m_box[1])
+        s = float(s)
+        if s in self._m_cache:
+            return self._m_cache[s]
+        low, high = self.m_low(s), self.m_box[1]
+        result = []
+        if low <= high:
+            peak, _ = _maximise(lambda m: float(self.thigh_margin(s, m)), [(low, high)], n=65)
+            margin = lambda m: self.thigh_margin(s, m)  # noqa: E731
+            result = _feasible_set(margin, low, high, n=129, extra=[peak])
+        self._m_cache[s] = result
+        return result
 
     def thigh_best_margin(self, s: float) -> float:
         low, high = self.m_low(s), self.m_box[1]
@@ -710,7 +738,7 @@ def _slice_position(M, S1, S2, lb: _LinkBounds) -> float:
     """A feasible inner position of one link: the middle of its first piece of positions, or
     for a single-point link ``mu`` itself when the two masses may share it (the split)."""
     mu = S1 / M
-    single = (M * S2 - S1 * S1) <= SINGLE_POINT_RTOL * S1 * S1
+    single = abs(M * S2 - S1 * S1) <= SINGLE_POINT_RTOL * S1 * S1
     if single:
         (ma_lo, ma_hi), (mb_lo, mb_hi) = lb.ma, lb.mb
         split_ok = max(ma_lo, M - mb_hi) <= min(ma_hi, M - mb_lo) and lb.lb[0] == 0
@@ -720,6 +748,11 @@ def _slice_position(M, S1, S2, lb: _LinkBounds) -> float:
         return (low + min(high, mu - 1e-9 * mu)) / 2
     pieces = _x_pieces(M, S1, S2, lb)
     return sum(pieces[0]) / 2 if pieces else math.nan
+
+
+def _within_bounds(reference, bounds, c, point) -> bool:
+    probe = LegFamily(reference, "kinematic", bounds, tuple(_FREE.values()), {}, {}, "")
+    return bool(probe.feasible(np.array(point)))
 
 
 def _kinematic_family(reference, bounds, free, thigh_b, shank_b, c) -> LegFamily:
@@ -792,10 +825,25 @@ def _kinematic_family(reference, bounds, free, thigh_b, shank_b, c) -> LegFamily
     }
     # chart points of the extremes: a position inside each link's slice at the extreme (s, M1)
     extremes = {}
-    for key, (s, m) in ext.items():
-        x1 = _slice_position(*K.thigh(s, m), thigh_b)
-        x2 = _slice_position(s, c.d, c.a, shank_b)
-        extremes[key] = (x1, x2, s + m, s)
+    s_mid = sum(s_set[0]) / 2
+    for key, (s0, m0) in ext.items():
+        # the extreme lies on the family's edge; where round-off leaves its slice empty,
+        # step inside by the smallest relative amount that finds a member
+        m_sign = 1.0 if key in ("lightest", "lowest_link_mass_ratio") else -1.0
+        s_sign = 1.0 if s0 <= s_mid else -1.0
+        point = (math.nan, math.nan, s0 + m0, s0)
+        for eps in (0.0, 1e-15, 1e-14, 1e-13, 1e-12, 1e-11, 1e-10, 1e-9):
+            s = s0 * (1 + s_sign * eps)
+            m = m0 * (1 + m_sign * eps)
+            x1 = _slice_position(*K.thigh(s, m), thigh_b)
+            x2 = _slice_position(s, c.d, c.a, shank_b)
+            candidate = (x1, x2, s + m, s)
+            if math.isfinite(x1) and math.isfinite(x2):
+                leg_ok = bool(_within_bounds(reference, bounds, c, candidate))
+                if leg_ok:
+                    point = candidate
+                    break
+        extremes[key] = point
     intervals = {"s": tuple(s_set)}
     return LegFamily(
         reference,

@@ -1,0 +1,285 @@
+"""The exact families of equivalent legs (limbtwin.family).
+
+Truths used: the coefficients' definitions (DESIGN.md §2), the uniqueness of a two-point
+realisation once its inner position is chosen (leg_factory.two_point, written independently),
+closed-form range ends derived by hand below, and an independent optimiser search for legs
+just past each end.
+"""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from leg_factory import SYS_H, random_leg, two_point
+from scipy.optimize import minimize
+
+from limbtwin.coefficients import Coefficients
+from limbtwin.family import family, resolve_bounds
+from limbtwin.leg import PARAMETER_NAMES, Leg, LegError
+
+COEFF_RTOL = 1e-12
+
+# Sys H moments (DESIGN.md §8): shank (s, d, a), thigh (M1, S1, S2) about its proximal joint.
+S, D, A = 3.5, 0.65, 0.155
+M1, T1, T2 = 7.5, 2.2, 0.72
+E, F, L1, L2 = 4.3, 1.98, 0.6, 0.5
+
+
+@pytest.fixture(scope="module")
+def full_h():
+    return family(SYS_H, "full")
+
+
+@pytest.fixture(scope="module")
+def kin_h():
+    return family(SYS_H, "kinematic")
+
+
+def _max_coefficient_error(leg: Leg, reference: Leg, names) -> float:
+    return Coefficients.of(reference).max_relative_residual(Coefficients.of(leg), names)
+
+
+def _within(leg: Leg, bounds, rtol=1e-9) -> bool:
+    for n in PARAMETER_NAMES:
+        low, high = bounds[n]
+        v = getattr(leg, n)
+        if v < low - rtol * max(high, 1e-3) or v > high + rtol * max(high, 1e-3):
+            return False
+    return True
+
+
+# -- full set --------------------------------------------------------------------------------
+
+
+def test_full_family_of_sys_h_has_closed_form_ranges(full_h):
+    # Inner mass at x, outer at y: M x y - S1 (x + y) + S2 = 0.  The range of x ends where the
+    # outer mass reaches the link's end (y = L): x = (S1 L - S2) / (M L - S1); and at x = 0.
+    assert full_h.dimension == 2 and full_h.names == ("l1a", "l2a")
+    thigh_end = (T1 * L1 - T2) / (M1 * L1 - T1)  # = 6/23
+    shank_end = (D * L2 - A) / (S * L2 - D)  # = 17/110
+    assert full_h.ranges["l1a"] == pytest.approx((0.0, thigh_end), rel=1e-13, abs=1e-15)
+    assert full_h.ranges["l2a"] == pytest.approx((0.0, shank_end), rel=1e-13, abs=1e-15)
+    assert thigh_end == pytest.approx(6 / 23) and shank_end == pytest.approx(17 / 110)
+    end = full_h.member(thigh_end, shank_end)
+    assert end.l1a + end.l1b == pytest.approx(L1) and end.l2a + end.l2b == pytest.approx(L2)
+
+
+def test_full_members_match_all_eight_coefficients_and_respect_bounds(full_h):
+    members = full_h.grid(n=9) + full_h.sample(200, seed=1) + list(full_h.corners().values())
+    assert len(members) > 250
+    for leg in members:
+        assert _max_coefficient_error(leg, SYS_H, "full") <= COEFF_RTOL
+        assert _within(leg, full_h.bounds)
+        assert full_h.contains(leg)
+
+
+def test_full_member_is_the_unique_two_point_leg(full_h):
+    # Independent construction of the thigh and shank at the same inner positions.
+    for x1, x2 in [(0.05, 0.02), (0.2, 0.1), (0.26, 0.15)]:
+        leg = full_h.member(x1, x2)
+        m_in, r_in, m_out, r_out = two_point(M1, T1, T2, x1)
+        assert (leg.m1a, leg.m1b, leg.l1a + leg.l1b) == pytest.approx(
+            (m_in, m_out, r_out), rel=1e-12
+        )
+        m_in, r_in, m_out, r_out = two_point(S, D, A, x2)
+        assert (leg.m2a, leg.m2b, leg.l2a + leg.l2b) == pytest.approx(
+            (m_in, m_out, r_out), rel=1e-12
+        )
+
+
+def _unique_full_twin_ok(x1, x2, bounds) -> bool:
+    """Whether the unique full twin of Sys H with inner masses at x1, x2 is a valid leg within
+    the bounds (independent of limbtwin.family)."""
+    try:
+        m1a, _, m1b, r1b = two_point(M1, T1, T2, x1)
+        m2a, _, m2b, r2b = two_point(S, D, A, x2)
+        leg = Leg(m1a, x1, m1b, r1b - x1, L1, m2a, x2, m2b, r2b - x2, L2)
+    except (ValueError, LegError, ZeroDivisionError):
+        return False
+    return _within(leg, bounds, rtol=0.0) and min(m1a, m1b, m2a, m2b) >= 0
+
+
+@pytest.mark.parametrize(
+    "bounds",
+    [
+        None,
+        {"m1b": (0.0, 5.0), "l1a": (0.05, 0.4), "m2a": (1.0, 4.0), "l2b": (0.25, 0.4)},
+        {"l1b": (0.25, 0.3), "m2b": (0.0, 1.2), "l2a": (0.0, 0.12)},
+    ],
+)
+def test_full_ranges_are_tight(bounds):
+    fam = family(SYS_H, "full", bounds)
+    assert not fam.empty
+    b = fam.bounds
+    for name, other in (("l1a", "l2a"), ("l2a", "l1a")):
+        mid_other = sum(fam.intervals[other][0]) / 2
+        for piece in fam.intervals[name]:
+            for end, outward in ((piece[0], -1), (piece[1], 1)):
+                delta = 1e-9 * max(abs(end), 1e-3)
+                inside = end - outward * delta
+                past = end + outward * delta
+                for x, expected in ((inside, True), (past, False)):
+                    pair = (x, mid_other) if name == "l1a" else (mid_other, x)
+                    assert _unique_full_twin_ok(*pair, b) is expected, (name, end, x)
+
+
+def test_full_extremes_all_have_the_reference_mass(full_h):
+    extremes = full_h.extremes()
+    assert set(extremes) == {
+        "lightest",
+        "heaviest",
+        "lowest_link_mass_ratio",
+        "highest_link_mass_ratio",
+    }
+    for leg in extremes.values():
+        assert leg.total_mass == pytest.approx(SYS_H.total_mass)
+    summary = full_h.summary()
+    assert "lightest == heaviest" in summary["invariants"]["note"]
+
+
+def test_sample_is_uniform_over_the_full_rectangle(full_h):
+    values = full_h.sample_values(4000, seed=3)
+    for i, name in enumerate(full_h.names):
+        low, high = full_h.ranges[name]
+        u = (values[:, i] - low) / (high - low)
+        # uniform on [0, 1]: mean 1/2, variance 1/12; 4000 draws -> sd of mean ~ 0.0046
+        assert abs(u.mean() - 0.5) < 0.02 and abs(u.var() - 1 / 12) < 0.01
+    assert np.array_equal(values, full_h.sample_values(4000, seed=3))
+
+
+# -- kinematic set ---------------------------------------------------------------------------
+
+
+def test_kinematic_ranges_of_sys_h_in_closed_form(kin_h):
+    # s >= d^2/a (the shank's variance a/s - (d/s)^2 >= 0): the smallest shank is one point.
+    s_min = D * D / A
+    # Thigh moments at shank mass s: S1 = e - s l1, S2 = f - s l1^2, thigh mass >= S1^2/S2.
+    # The thigh carries at most 8 + 7 = 15 kg, so the largest s solves S1^2 = 15 S2:
+    # 0.36 s^2 + 0.24 s - 11.21 = 0.
+    q = np.poly1d([L1**2, -2 * E * L1 + 15 * L1**2, E**2 - 15 * F])
+    s_max = max(q.r.real)
+    # Lightest: both links single points at the smallest s (k increases with s there).
+    s1, s2 = E - s_min * L1, F - s_min * L1**2
+    k_min = s_min + s1 * s1 / s2
+    # Heaviest: the thigh at its 15 kg limit at the largest s.
+    k_max = s_max + 15.0
+    # l1a < mu1 = S1/M1 <= S2/S1, largest at the smallest s (d/ds (S2/S1) = -0.36/S1^2 < 0).
+    l1a_max = s2 / s1
+    assert kin_h.ranges["s"] == pytest.approx((s_min, s_max), rel=1e-9)
+    assert kin_h.ranges["k"] == pytest.approx((k_min, k_max), rel=1e-9)
+    assert kin_h.ranges["l1a"] == pytest.approx((0.0, l1a_max), rel=1e-9, abs=1e-12)
+    assert kin_h.ranges["l2a"] == pytest.approx((0.0, 0.2), rel=1e-9, abs=1e-12)
+    lightest = kin_h.extremes()["lightest"]
+    assert lightest.total_mass == pytest.approx(k_min, rel=1e-9)
+    assert 1 - k_min / SYS_H.total_mass == pytest.approx(0.1059, abs=1e-4)  # paper: "10 %"
+
+
+def test_kinematic_members_match_and_respect_bounds(kin_h):
+    members = kin_h.sample(300, seed=2) + kin_h.grid(n=5) + list(kin_h.extremes().values())
+    assert len(members) > 300
+    for leg in members:
+        assert _max_coefficient_error(leg, SYS_H, "kinematic") <= COEFF_RTOL
+        assert _within(leg, kin_h.bounds)
+        assert kin_h.contains(leg)
+    ratios = [leg.thigh_mass / leg.shank_mass for leg in members]
+    ext = kin_h.extremes()
+    r_lo = ext["lowest_link_mass_ratio"].thigh_mass / ext["lowest_link_mass_ratio"].shank_mass
+    r_hi = ext["highest_link_mass_ratio"].thigh_mass / ext["highest_link_mass_ratio"].shank_mass
+    assert r_lo <= min(ratios) + 1e-9 and max(ratios) <= r_hi + 1e-9
+    masses = [leg.total_mass for leg in members]
+    assert ext["lightest"].total_mass <= min(masses) + 1e-9
+    assert max(masses) <= ext["heaviest"].total_mass + 1e-9
+
+
+def test_full_family_lies_inside_the_kinematic_family(full_h, kin_h):
+    for leg in full_h.sample(50, seed=5):
+        assert kin_h.contains(leg)
+    assert full_h.contains(SYS_H) and kin_h.contains(SYS_H)
+    heavier = SYS_H.replace(m1a=4.1)
+    assert not full_h.contains(heavier) and not kin_h.contains(heavier)
+
+
+def _violation(leg_params: np.ndarray, bounds) -> float:
+    """Total bound / placement violation of a ten-parameter vector (0 = valid)."""
+    v = 0.0
+    for i, n in enumerate(PARAMETER_NAMES):
+        low, high = bounds[n]
+        v += max(low - leg_params[i], 0) + max(leg_params[i] - high, 0)
+    v += max(leg_params[1] + leg_params[3] - leg_params[4], 0)
+    v += max(leg_params[6] + leg_params[8] - leg_params[9], 0)
+    return v
+
+
+def _kinematic_twin(fixed: str, value: float, free: np.ndarray) -> np.ndarray:
+    """Ten parameters of the kinematic twin of Sys H (independent construction): the free
+    coordinates are (l1a, l2a, k, s) with ``fixed`` held at ``value``."""
+    coords = dict(zip([n for n in ("l1a", "l2a", "k", "s") if n != fixed], free, strict=True))
+    coords[fixed] = value
+    s, k = coords["s"], coords["k"]
+    out = np.full(10, np.nan)
+    try:
+        m2a, l2a, m2b, r2b = two_point(s, D, A, coords["l2a"])
+        m1a, l1a, m1b, r1b = two_point(k - s, E - s * L1, F - s * L1**2, coords["l1a"])
+    except (ValueError, ZeroDivisionError):
+        return out
+    return np.array([m1a, l1a, m1b, r1b - l1a, L1, m2a, l2a, m2b, r2b - l2a, L2])
+
+
+@pytest.mark.parametrize("name", ["l1a", "k", "s"])
+def test_kinematic_ranges_are_tight(kin_h, name):
+    """Just past each end of the k, s and l1a ranges, an optimiser over the other three
+    coordinates (independent construction) finds no leg within the bounds; just inside, the
+    family's own extreme member is valid."""
+    bounds = kin_h.bounds
+    others = [n for n in ("l1a", "l2a", "k", "s") if n != name]
+    low, high = kin_h.ranges[name]
+    rng = np.random.default_rng(0)
+    box = np.array([kin_h.ranges[n] for n in others])
+    for end, outward in ((low, -1), (high, 1)):
+        if name == "l1a" and end == 0.0:
+            continue  # the physical bound l1a >= 0
+        past = end + outward * 1e-6 * max(abs(end), 1e-2)
+
+        def objective(z, past=past):
+            p = _kinematic_twin(name, past, z)
+            return 1e3 if not np.all(np.isfinite(p)) else _violation(p, bounds)
+
+        best = math.inf
+        starts = [rng.uniform(box[:, 0], box[:, 1]) for _ in range(12)]
+        ext = kin_h.extremes()
+        starts += [np.array([kin_h.free_values(leg)[kin_h.names.index(n)] for n in others])
+                   for leg in ext.values()]  # fmt: skip
+        for z0 in starts:
+            res = minimize(objective, z0, method="Nelder-Mead",
+                           options={"xatol": 1e-12, "fatol": 1e-15, "maxiter": 3000})  # fmt: skip
+            best = min(best, res.fun)
+        assert best > 0, (name, end)
+
+
+def test_kinematic_family_with_custom_bounds_on_a_random_leg():
+    rng = np.random.default_rng(11)
+    leg = random_leg(rng)
+    bounds = resolve_bounds(leg)
+    bounds["m2b"] = (0.1 * leg.m2b, 1.5 * leg.m2b)
+    bounds["l1a"] = (0.02, bounds["l1a"][1])
+    fam = family(leg, "kinematic", bounds)
+    assert fam.contains(leg)
+    for member in fam.sample(100, seed=0) + list(fam.extremes().values()):
+        assert _max_coefficient_error(member, leg, "kinematic") <= COEFF_RTOL
+        assert _within(member, fam.bounds)
+
+
+def test_bad_inputs_are_rejected():
+    with pytest.raises(ValueError, match="swap"):
+        family(SYS_H, "full", {"m1a": (5.0, 1.0)})
+    with pytest.raises(ValueError, match="unknown parameter"):
+        family(SYS_H, "full", {"m9": (0.0, 1.0)})
+    with pytest.raises(ValueError, match="'full' and 'kinematic'"):
+        family(SYS_H, ["a", "d"])
+    empty = family(SYS_H, "full", {"l1": (0.0, 0.5)})
+    assert empty.empty and "l1" in empty.message
+    fam = family(SYS_H, "full")
+    with pytest.raises(ValueError, match="outside"):
+        fam.member(0.3, 0.1)
