@@ -174,7 +174,8 @@ def _weight_list(leg: Leg, positions, mass_limits) -> list[Weight]:
             )
             if not 0 <= lower <= upper or not math.isfinite(upper):
                 raise ValueError(
-                    f"mass_limits.{link}[{i}] = [{lower:g}, {upper:g}]: need 0 <= low <= up < inf"
+                    f"mass_limits.{link}[{i}]: need 0 <= lower <= upper < inf, "
+                    f"got [{lower:g}, {upper:g}]"
                 )
             result.append(Weight(link, r, lower, upper))
     if not result:
@@ -295,15 +296,14 @@ def place_weights(
         status = f"LP {lp_status}; QP {lsq.status}"
         value = np.clip(np.asarray(x.value, dtype=float), lower, upper)
         best = float(np.sum((A @ value - rhs) ** 2))
-        # the lightest among the least-squares minimisers (ties are common: rank-deficient G)
-        slack = 1e-9 * best + 1e-14
-        lightest = cp.Problem(
-            cp.Minimize(cp.sum(x)), [cp.sum_squares(A @ x - rhs) <= best + slack, *box]
-        )
-        lightest.solve(solver=cp.CLARABEL)
+        # the lightest among the least-squares minimisers: the residual vector A w - rhs is
+        # the same for all of them (strict convexity in A w), so they are {w : A w = A w*}
+        fit = A @ value
+        lightest = cp.Problem(cp.Minimize(cp.sum(x)), [A @ x == fit, *box])
+        lightest.solve(solver=cp.HIGHS)
         if lightest.status == cp.OPTIMAL:
             candidate = np.clip(np.asarray(x.value, dtype=float), lower, upper)
-            if np.sum((A @ candidate - rhs) ** 2) <= best + 2 * slack:
+            if np.sum((A @ candidate - rhs) ** 2) <= best * (1 + 1e-9) + 1e-15:
                 value = candidate
         # interior-point output: weights within 1e-10 of a limit sit on it
         near = 1e-10 * max(float(np.max(upper)), 1.0)

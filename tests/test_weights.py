@@ -1,0 +1,166 @@
+"""Weight placement (limbtwin.weights): LP against brute-force vertex enumeration, QP against
+scipy's bounded least squares, coefficients of the weighted leg from first principles."""
+
+from __future__ import annotations
+
+import itertools
+
+import numpy as np
+import pytest
+from leg_factory import SYS_H
+from scipy.optimize import lsq_linear
+
+from limbtwin.coefficients import COEFFICIENT_NAMES, Coefficients
+from limbtwin.weights import Weight, equivalent_leg, place_weights, weighted_coefficients
+
+# A prosthesis with Sys H's lengths but a light shank and a light thigh.
+PROSTHESIS = SYS_H.replace(m1a=3.0, m1b=2.5, m2a=1.0, m2b=0.8)
+
+
+def _point_masses(leg, weights):
+    """Per link, (mass, distance from the proximal joint) of every point, weights included."""
+    thigh = [(leg.m1a, leg.l1a), (leg.m1b, leg.l1a + leg.l1b)]
+    shank = [(leg.m2a, leg.l2a), (leg.m2b, leg.l2a + leg.l2b)]
+    thigh += [(w.mass, w.position) for w in weights if w.link == "thigh"]
+    shank += [(w.mass, w.position) for w in weights if w.link == "shank"]
+    return thigh, shank
+
+
+def _coefficients_from_points(leg, weights) -> np.ndarray:
+    """DESIGN.md §2 for any number of point masses per link."""
+    thigh, shank = _point_masses(leg, weights)
+    s = sum(m for m, _ in shank)
+    d = sum(m * r for m, r in shank)
+    a = sum(m * r * r for m, r in shank)
+    e = sum(m * r for m, r in thigh) + s * leg.l1
+    f = sum(m * r * r for m, r in thigh) + s * leg.l1**2
+    k = sum(m for m, _ in thigh) + s
+    return np.array([a, d * leg.l1, d, e, f, leg.l1 + leg.l2, k, s])
+
+
+def _system(leg, target, positions, names):
+    """Scaled linear system ``A w = rhs`` built from first principles (unit weights)."""
+    c0 = _coefficients_from_points(leg, [])
+    columns = []
+    for link in ("thigh", "shank"):
+        for r in positions.get(link, ()):
+            columns.append(_coefficients_from_points(leg, [Weight(link, r, 0, 1, 1.0)]) - c0)
+    G = np.array(columns).T
+    rows = [COEFFICIENT_NAMES.index(n) for n in names]
+    t = Coefficients.of(target).to_vector()
+    return G[rows] / np.abs(t[rows])[:, None], (t[rows] - c0[rows]) / np.abs(t[rows])
+
+
+def test_weighted_coefficients_and_equivalent_leg_from_first_principles():
+    rng = np.random.default_rng(4)
+    for _ in range(20):
+        weights = [Weight("thigh", rng.uniform(0, 0.6), 0, 5, rng.uniform(0, 3)),
+                   Weight("shank", rng.uniform(0, 0.5), 0, 5, rng.uniform(0, 3)),
+                   Weight("shank", rng.uniform(0, 0.5), 0, 5, rng.uniform(0, 3))]  # fmt: skip
+        direct = _coefficients_from_points(PROSTHESIS, weights)
+        assert np.allclose(
+            weighted_coefficients(PROSTHESIS, weights).to_vector(), direct, rtol=1e-13
+        )
+        twin = equivalent_leg(PROSTHESIS, weights)  # two points per link, same coefficients
+        assert np.allclose(Coefficients.of(twin).to_vector(), direct, rtol=1e-12)
+        assert (twin.l1, twin.l2) == (PROSTHESIS.l1, PROSTHESIS.l2)
+
+
+def _vertex_minimum(A, rhs, upper):
+    """Brute force: the LP optimum lies at a vertex of {A w = rhs, 0 <= w <= upper}; enumerate
+    every choice of n - rank variables at a bound and solve for the rest."""
+    n = A.shape[1]
+    rank = np.linalg.matrix_rank(A)
+    best, arg = np.inf, None
+    for fixed in itertools.combinations(range(n), n - rank):
+        free = [j for j in range(n) if j not in fixed]
+        for values in itertools.product(*[(0.0, upper[j]) for j in fixed]):
+            w = np.zeros(n)
+            w[list(fixed)] = values
+            sub = A[:, free]
+            if np.linalg.matrix_rank(sub) < len(free):
+                continue
+            sol, *_ = np.linalg.lstsq(sub, rhs - A[:, list(fixed)] @ np.array(values), rcond=None)
+            w[free] = sol
+            if np.max(np.abs(A @ w - rhs)) > 1e-10:
+                continue
+            if np.all(w >= -1e-10) and np.all(w <= upper + 1e-10) and w.sum() < best:
+                best, arg = w.sum(), w
+    return best, arg
+
+
+@pytest.mark.parametrize("match", ["kinematic", "full"])
+def test_lp_agrees_with_vertex_enumeration(match):
+    positions = {"thigh": [0.1, 0.35, 0.55], "shank": [0.05, 0.25, 0.45]}
+    upper = np.array([2.0, 1.5, 2.0, 1.0, 1.5, 1.0])
+    known = [Weight("thigh", 0.1, 0, 2, 0.8), Weight("thigh", 0.55, 0, 2, 0.6),
+             Weight("shank", 0.05, 0, 1, 0.5), Weight("shank", 0.45, 0, 1, 0.4)]  # fmt: skip
+    # the target: the prosthesis with known weights, re-expressed as a ten-parameter leg
+    target = equivalent_leg(PROSTHESIS, known)
+    limits = {"thigh": list(upper[:3]), "shank": list(upper[3:])}
+    result = place_weights(PROSTHESIS, target, positions, limits, match)
+    assert result.exact and result.kind == "LP" and result.success
+    A, rhs = _system(PROSTHESIS, target, positions, result.match)
+    best, arg = _vertex_minimum(A, rhs, upper)
+    assert result.total_added_mass == pytest.approx(best, rel=1e-8, abs=1e-10)
+    assert result.total_added_mass <= sum(w.mass for w in known) + 1e-9
+    assert result.max_residual <= 1e-9
+    got = np.array([w.mass for w in result.weights])
+    assert np.all(got >= upper * 0 - 1e-12) and np.all(got <= upper + 1e-12)
+    twin = result.equivalent_leg
+    assert Coefficients.of(target).max_relative_residual(Coefficients.of(twin), match) <= 1e-9
+
+
+def test_impossible_target_gives_the_least_squares_answer():
+    # Sys H cannot be made into the (lighter) prosthesis by adding mass.
+    positions = {"thigh": [0.2, 0.4], "shank": [0.1, 0.3, 0.5]}
+    result = place_weights(SYS_H, PROSTHESIS, positions, 3.0, "full")
+    assert not result.exact and not result.success and result.kind == "QP"
+    assert "least-squares" in result.message and "no weights" in result.message
+    A, rhs = _system(SYS_H, PROSTHESIS, positions, result.match)
+    reference = lsq_linear(A, rhs, bounds=(0.0, 3.0), tol=1e-14, lsmr_tol="auto")
+    w = np.array([x.mass for x in result.weights])
+    ours = float(np.sum((A @ w - rhs) ** 2))
+    theirs = float(np.sum((A @ reference.x - rhs) ** 2))
+    assert ours == pytest.approx(theirs, rel=1e-6, abs=1e-12)
+    # the reported residuals are those of the weighted leg
+    direct = _coefficients_from_points(SYS_H, result.weights)
+    target = Coefficients.of(PROSTHESIS).to_vector()
+    assert result.max_residual == pytest.approx(np.max(np.abs(direct - target) / target), rel=1e-9)
+
+
+def test_partially_reachable_target_is_least_squares_and_not_exact():
+    # More shank mass is wanted but the only shank position allowed is at the knee (r = 0):
+    # s can grow, d and a cannot.  The QP trades the residuals; the LP is infeasible.
+    target = SYS_H.replace(m2b=2.0)
+    positions = {"shank": [0.0], "thigh": [0.3]}
+    result = place_weights(SYS_H, target, positions, 1.0, "full")
+    assert not result.exact
+    A, rhs = _system(SYS_H, target, positions, result.match)
+    reference = lsq_linear(A, rhs, bounds=(0.0, 1.0), tol=1e-14)
+    w = np.array([x.mass for x in result.weights])
+    assert np.sum((A @ w - rhs) ** 2) == pytest.approx(
+        np.sum((A @ reference.x - rhs) ** 2), rel=1e-6
+    )
+
+
+def test_inputs_are_validated():
+    with pytest.raises(ValueError, match="off the shank"):
+        place_weights(SYS_H, SYS_H, {"shank": [0.7]}, 1.0)
+    with pytest.raises(ValueError, match="unknown link"):
+        place_weights(SYS_H, SYS_H, {"foot": [0.1]}, 1.0)
+    with pytest.raises(ValueError, match="limits for"):
+        place_weights(SYS_H, SYS_H, {"thigh": [0.1, 0.2]}, {"thigh": [1.0, 1.0, 1.0]})
+    with pytest.raises(ValueError, match="lower"):
+        place_weights(SYS_H, SYS_H, {"thigh": [0.1]}, {"thigh": [[2.0, 1.0]]})
+    # the same leg needs no weight at all
+    same = place_weights(SYS_H, SYS_H, {"thigh": [0.1], "shank": [0.2]}, 1.0)
+    assert same.exact and same.total_added_mass == pytest.approx(0.0, abs=1e-12)
+
+
+def test_simulated_differences_of_an_exact_placement_are_tiny():
+    pytest.importorskip("limbtwin.comparison")
+    positions = {"thigh": [0.1, 0.3, 0.5], "shank": [0.05, 0.1, 0.2, 0.3, 0.4, 0.5]}
+    result = place_weights(PROSTHESIS, SYS_H, positions, 3.0, "full", simulate=True)
+    assert result.exact and result.comparison is not None
+    assert result.comparison.max_abs_dtheta < 1e-6
