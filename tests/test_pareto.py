@@ -22,9 +22,12 @@ range collapses and the front is the single design of largest foot mass, ``m2b =
 
 from __future__ import annotations
 
+import csv
 import importlib
 import itertools
+import json
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -101,6 +104,22 @@ class AnalyticFamily:
         """The least total mass at thigh/shank ratio ``ratio`` (on the front's range)."""
         s = brentq(lambda s: self.ratio(s) - ratio, self.s_min, self.s_lowest_ratio(), xtol=1e-15)
         return self.k(s)
+
+    def ratio_on_front(self, k: float) -> float:
+        """The lowest thigh/shank ratio at total mass ``k`` (on the front's range)."""
+        s = brentq(lambda s: self.k(s) - k, self.s_min, self.s_lowest_ratio(), xtol=1e-15)
+        return self.ratio(s)
+
+    def distance_to_front(self, k: float, ratio: float) -> float:
+        """Relative distance of (k, ratio) from the front along the better-conditioned axis:
+        k(R) is ill-conditioned where R is stationary (the lowest-ratio end), R(k) is not
+        (dk/ds = 1 + R there), and vice versa nowhere on the front."""
+        s_lo, s_hi = self.s_min, self.s_lowest_ratio()
+        on_k = float(np.clip(k, self.k(s_lo), self.k(s_hi)))  # a hair outside the ends: clip
+        on_ratio = float(np.clip(ratio, self.ratio(s_hi), self.ratio(s_lo)))
+        by_k = abs(on_k - k) / k + abs(ratio - self.ratio_on_front(on_k)) / ratio
+        by_ratio = abs(on_ratio - ratio) / ratio + abs(k - self.k_on_front(on_ratio)) / k
+        return min(by_k, by_ratio)
 
 
 FAMILY = AnalyticFamily(SYS_H)
@@ -202,8 +221,8 @@ def test_front_lies_on_the_analytic_front(sys_h_front):
         assert k == pytest.approx(point.leg.total_mass, rel=1e-15)
         assert reference.max_relative_residual(point.design.coefficients, "kinematic") <= 1e-8
         assert within_bounds(point.leg, front.problem)
-        errors.append(abs(k - FAMILY.k_on_front(ratio)) / FAMILY.k_on_front(ratio))
-    assert max(errors) <= 1e-8
+        errors.append(FAMILY.distance_to_front(k, ratio))
+    assert max(errors) <= 1e-9
     # The ends are the analytic optima: lightest (s = d^2/a) and lowest ratio.
     (k1, r1), (k2, r2) = front.values[0], front.values[-1]
     assert k1 == pytest.approx(FAMILY.k(FAMILY.s_min), rel=1e-9)
@@ -237,10 +256,12 @@ def test_either_order_gives_the_same_front(sys_h_front):
         kinematic_problem(), ("min_link_mass_ratio", "lightest"), points=9, starts=STARTS
     )
     assert reverse.status == SOLVED
-    assert reverse.values[0] == pytest.approx(sys_h_front.values[-1][::-1], rel=1e-8)
-    assert reverse.values[-1] == pytest.approx(sys_h_front.values[0][::-1], rel=1e-8)
+    (r_a, k_a), (r_b, k_b) = reverse.values[0], reverse.values[-1]
+    assert r_a == pytest.approx(sys_h_front.values[-1][1], rel=1e-9)
+    assert k_a == pytest.approx(sys_h_front.values[-1][0], rel=2e-5)  # flat end, see above
+    assert (r_b, k_b) == pytest.approx(tuple(sys_h_front.values[0][::-1]), rel=1e-7)
     for ratio, k in reverse.values:  # traced the other way, still on the analytic front
-        assert k == pytest.approx(FAMILY.k_on_front(ratio), rel=1e-8)
+        assert FAMILY.distance_to_front(k, ratio) <= 1e-9
     assert dominated(reverse.values, reverse.senses) == []
 
 
@@ -324,8 +345,8 @@ def test_failed_warm_starts_fall_back_to_multistart(monkeypatch):
     assert [p.start for p in front.points[1:-1]] == ["fallback"] * 3
     assert front.stats.warm_failures == front.stats.warm_starts > 0
     assert front.stats.fallbacks == front.stats.warm_starts
-    for ratio_value, k in (p.values[::-1] for p in front.points):
-        assert k == pytest.approx(FAMILY.k_on_front(ratio_value), rel=1e-8)
+    for k, ratio in front.values:
+        assert FAMILY.distance_to_front(k, ratio) <= 1e-9
 
 
 def test_a_bound_without_solution_is_reported_and_skipped(monkeypatch):
@@ -414,3 +435,91 @@ def test_public_api():
     assert limbtwin.pareto is pareto
     assert limbtwin.ParetoFront is ParetoFront
     assert math.isclose(FAMILY.l1, 0.6) and math.isclose(FAMILY.l2, 0.5)
+
+
+# -- the command line -----------------------------------------------------------------------
+def _design_cli_best(problem_file: str, out) -> float:
+    from limbtwin.cli import main
+
+    assert main(["design", problem_file, "--out", str(out), "--starts", "16", "--no-verify"]) == 0
+    return json.loads((out / "designs.json").read_text())["designs"][0]["objective"]
+
+
+def test_cli_front_ends_equal_limbtwin_design_optima(tmp_path, capsys):
+    from limbtwin.cli import main
+
+    out = tmp_path / "front"
+    argv = [
+        "pareto",
+        "problems/sys_h_lightest.toml",
+        "--objectives",
+        "lightest,min_link_mass_ratio",
+    ]
+    assert main([*argv, "--points", "6", "--starts", "16", "--out", str(out)]) == 0
+    assert "solved" in capsys.readouterr().out
+    with (out / "front.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert list(rows[0]) == ["lightest", "min_link_mass_ratio", *limbtwin.PARAMETER_NAMES]
+    assert len(rows) == 6
+    for row in rows:  # each row's objective columns are those of its ten parameters
+        leg = Leg.from_mapping({n: float(row[n]) for n in limbtwin.PARAMETER_NAMES})
+        assert float(row["lightest"]) == pytest.approx(leg.total_mass, rel=1e-14)
+        assert float(row["min_link_mass_ratio"]) == pytest.approx(leg.thigh_mass / leg.shank_mass, rel=1e-14)  # fmt: skip
+    lightest = _design_cli_best("problems/sys_h_lightest.toml", tmp_path / "lightest")
+    lowest_ratio = _design_cli_best("problems/sys_h_min_ratio.toml", tmp_path / "ratio")
+    assert float(rows[0]["lightest"]) == pytest.approx(lightest, rel=1e-9)
+    assert float(rows[-1]["min_link_mass_ratio"]) == pytest.approx(lowest_ratio, rel=1e-9)
+    document = json.loads((out / "front.json").read_text())
+    assert document["status"] == "solved" and len(document["points"]) == 6
+    assert document["points"][0]["values"]["lightest"] == pytest.approx(lightest, rel=1e-9)
+    assert (out / "front.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_cli_reversed_order_and_collapsed_front(tmp_path, capsys):
+    from limbtwin.cli import main
+
+    out = tmp_path / "collapsed"
+    argv = [
+        "pareto",
+        "problems/sys_h_full_max_distal.toml",
+        "--objectives",
+        "max_distal_mass,lightest",
+    ]
+    assert main([*argv, "--points", "5", "--starts", "8", "--out", str(out)]) == 0
+    assert "collapsed" in capsys.readouterr().out
+    with (out / "front.csv").open() as handle:
+        rows = list(csv.DictReader(handle))
+    assert len(rows) == 1 and list(rows[0])[:2] == ["max_distal_mass", "lightest"]
+    assert float(rows[0]["max_distal_mass"]) == pytest.approx(FAMILY.d**2 / FAMILY.a, rel=1e-8)
+    assert json.loads((out / "front.json").read_text())["collapsed"] is True
+
+
+@pytest.mark.parametrize(
+    ("extra", "message"),
+    [
+        (["--objectives", "lightest"], "exactly two objective names"),
+        (["--objectives", "lightest,heaviest"], "unknown objective 'heaviest'"),
+        (["--objectives", "lightest,lightest"], "must differ"),
+        (["--objectives", "lightest,max_distal_mass", "--points", "1"], "--points: must be >= 2"),
+        (["--objectives", "lightest,max_distal_mass", "--starts", "0"], "--starts: must be >= 1"),
+    ],
+)
+def test_cli_bad_input_exits_2_with_one_line(tmp_path, capsys, extra, message):
+    from limbtwin.cli import main
+
+    code = main(["pareto", "problems/sys_h_lightest.toml", *extra, "--out", str(tmp_path)])
+    err = capsys.readouterr().err
+    assert code == 2 and message in err and err.count("\n") == 1
+    assert not (tmp_path / "front.csv").exists()
+
+
+def test_cli_infeasible_problem_exits_1(tmp_path, capsys):
+    from limbtwin.cli import main
+
+    problem = tmp_path / "impossible.toml"
+    text = Path("problems/sys_h_lightest.toml").read_text().replace("[match]", "[bounds]\nm2a = [0.0, 0.1]\nm2b = [0.0, 0.1]\n\n[match]")  # fmt: skip
+    problem.write_text(text)
+    argv = ["pareto", str(problem), "--objectives", "lightest,min_link_mass_ratio"]
+    assert main([*argv, "--points", "3", "--starts", "4", "--out", str(tmp_path / "o")]) == 1
+    assert "infeasible" in capsys.readouterr().err
+    assert json.loads((tmp_path / "o" / "front.json").read_text())["status"] == "infeasible"

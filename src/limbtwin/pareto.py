@@ -59,7 +59,7 @@ INFEASIBLE = "infeasible"
 """Status: the problem has no feasible design at all."""
 # SOLVED ("solved") is shared with limbtwin.design: a front of at least two points.
 
-LEXICOGRAPHIC_TOLERANCE = 1e-10
+LEXICOGRAPHIC_TOLERANCE = 1e-11
 """An end point's polish keeps its own objective within this fraction of its scale."""
 COLLAPSE_TOLERANCE = 1e-7
 """Two ends closer than this fraction of each objective's scale are one design."""

@@ -10,7 +10,7 @@ import sys
 from limbtwin._toml import FileFormatError
 
 # Order is the order of ``limbtwin --help``.
-SUBCOMMAND_MODULES = ("coefficients", "design")
+SUBCOMMAND_MODULES = ("coefficients", "design", "pareto")
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 

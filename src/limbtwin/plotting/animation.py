@@ -1,0 +1,238 @@
+"""Animated GIFs of legs swinging side by side, from simulated trajectories.
+
+Each leg gets its own panel (same scale, masses drawn to scale as in
+:mod:`limbtwin.plotting.legs`), the wall of its scenario, a faint trail of the foot, its
+current mode (free knee, locked, on the wall) and a shared clock.  Built on
+``matplotlib.animation.FuncAnimation`` and written with ``PillowWriter`` (pillow comes with
+matplotlib); no pyplot state::
+
+    from limbtwin.simulation import simulate
+    from limbtwin.plotting.animation import save_swing_gif
+
+    a, b = simulate(reference, scenario), simulate(design, scenario)
+    save_swing_gif([a, b], "swing.gif", labels=["Sys H", "lightest twin"])
+
+Frames are sampled from each trajectory's regular output grid by linear interpolation at
+``t = i * speed / fps``; a trajectory shorter than the animation holds its last posture.
+"""
+
+from __future__ import annotations
+
+import io
+import tempfile
+from collections.abc import Sequence
+from dataclasses import dataclass
+from pathlib import Path
+
+import numpy as np
+from matplotlib.animation import FuncAnimation, PillowWriter
+from matplotlib.figure import Figure
+from matplotlib.patches import Circle
+
+from limbtwin._toml import atomic_write_bytes
+from limbtwin.plotting.legs import (
+    DEFAULT_MASS_SCALE,
+    SHANK_COLOUR,
+    THIGH_COLOUR,
+    leg_geometry,
+    mass_radius,
+)
+
+DEFAULT_FPS = 20
+MAX_FRAMES = 600
+"""A guard against accidentally huge GIFs (fps x duration / speed frames)."""
+
+_MODE_TEXT = {
+    "free": "knee free",
+    "locked": "knee locked",
+    "wall": "foot on the wall",
+    "locked+wall": "locked, on the wall",
+}
+
+
+def _grid(trajectory) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Strictly increasing samples of ``trajectory``: (t, theta (n, 2), mode (n,))."""
+    t = np.asarray(trajectory.t, dtype=float)
+    mask = np.asarray(getattr(trajectory, "on_grid", np.ones(t.size, bool)), dtype=bool)
+    t, theta = t[mask], np.asarray(trajectory.theta, dtype=float)[mask]
+    mode = np.asarray(trajectory.mode)[mask]
+    keep = np.concatenate([[True], np.diff(t) > 0])
+    return t[keep], theta[keep], mode[keep]
+
+
+def _posture(samples, time: float) -> tuple[float, float, str]:
+    t, theta, mode = samples
+    th1 = float(np.interp(time, t, theta[:, 0]))
+    th2 = max(float(np.interp(time, t, theta[:, 1])), 0.0)
+    index = int(np.clip(np.searchsorted(t, time, side="right") - 1, 0, t.size - 1))
+    return th1, th2, str(mode[index])
+
+
+@dataclass
+class SwingAnimation:
+    """A built animation: the ``figure``, the ``animation`` (a ``FuncAnimation``), the frame
+    ``times`` (s of simulated time) and ``fps``.  Render it with :meth:`save_gif` (or, in a
+    notebook, ``animation.to_jshtml()``)."""
+
+    figure: Figure
+    animation: FuncAnimation
+    times: np.ndarray
+    fps: int
+
+    @property
+    def frames(self) -> int:
+        return int(self.times.size)
+
+    def to_gif_bytes(self, *, dpi: int = 80) -> bytes:
+        """The GIF file's bytes."""
+        with tempfile.TemporaryDirectory(prefix="limbtwin-gif-") as scratch:
+            path = Path(scratch) / "swing.gif"
+            self.animation.save(str(path), writer=PillowWriter(fps=self.fps), dpi=dpi)
+            return path.read_bytes()
+
+    def save_gif(self, path: str | Path, *, dpi: int = 80) -> Path:
+        """Write the GIF to ``path`` atomically; returns the path."""
+        path = Path(path)
+        atomic_write_bytes(path, self.to_gif_bytes(dpi=dpi))
+        return path
+
+
+def swing_animation(
+    trajectories: Sequence,
+    labels: Sequence[str] | None = None,
+    *,
+    fps: int = DEFAULT_FPS,
+    speed: float = 1.0,
+    duration: float | None = None,
+    mass_scale: float = DEFAULT_MASS_SCALE,
+    trail: bool = True,
+    title: str | None = None,
+) -> SwingAnimation:
+    """Build the side-by-side animation of the legs of ``trajectories``
+    (:class:`~limbtwin.trajectory.Trajectory` objects, each carrying its ``leg`` and
+    ``scenario``).
+
+    ``speed`` < 1 is slow motion; ``duration`` (simulated seconds) defaults to the longest
+    trajectory.  Raises ``ValueError`` for no trajectories, mismatched labels, a
+    non-positive ``fps``/``speed``, or more than :data:`MAX_FRAMES` frames."""
+    trajectories = list(trajectories)
+    if not trajectories:
+        raise ValueError("no trajectories to animate")
+    if labels is None:
+        labels = [f"leg {i + 1}" for i in range(len(trajectories))]
+    labels = [str(label) for label in labels]
+    if len(labels) != len(trajectories):
+        raise ValueError(f"{len(labels)} labels for {len(trajectories)} trajectories")
+    if isinstance(fps, bool) or not isinstance(fps, (int, np.integer)) or fps < 1:
+        raise ValueError(f"fps must be a positive integer, got {fps!r}")
+    if not speed > 0:
+        raise ValueError(f"speed must be > 0, got {speed!r}")
+    samples = [_grid(tr) for tr in trajectories]
+    end = max(s[0][-1] for s in samples) if duration is None else float(duration)
+    if not end > 0:
+        raise ValueError(f"duration must be > 0, got {end!r}")
+    times = np.arange(0.0, end + 1e-12, speed / fps)
+    if times.size > MAX_FRAMES:
+        raise ValueError(
+            f"{times.size} frames (> {MAX_FRAMES}): lower fps, raise speed or shorten duration"
+        )
+
+    legs = [tr.leg for tr in trajectories]
+    size = max(leg.l1 + leg.l2 for leg in legs)
+    fig = Figure(figsize=(3.0 * len(legs) + 0.2, 3.2), layout="constrained")
+    axes = fig.subplots(1, len(legs), squeeze=False)[0]
+    clock = fig.suptitle(title or "t = 0.000 s", fontsize=10)
+    panels = []
+    for ax, leg, label, trajectory in zip(axes, legs, labels, trajectories, strict=True):
+        ax.set_aspect("equal")
+        ax.set_xlim(-0.8 * size, 0.8 * size)
+        ax.set_ylim(-1.08 * size, 0.12 * size)
+        ax.set_xticks([])
+        ax.set_yticks([])
+        ax.set_title(f"{label}\n{leg.total_mass:.4g} kg", fontsize=9)
+        ax.axhline(0.0, color="0.85", lw=0.8, zorder=0)
+        wall = getattr(getattr(trajectory, "scenario", None), "wall", None)
+        if wall is not None:
+            ax.axvspan(wall.distance, 1.2 * size, color="0.88", zorder=0)
+            ax.axvline(wall.distance, color="0.3", lw=1.5, zorder=1)
+        (trail_line,) = ax.plot([], [], color="0.6", lw=0.8, alpha=0.8, zorder=1)
+        (thigh,) = ax.plot([], [], color=THIGH_COLOUR, lw=3, solid_capstyle="round", zorder=2)
+        (shank,) = ax.plot([], [], color=SHANK_COLOUR, lw=3, solid_capstyle="round", zorder=2)
+        discs = {}
+        for name, colour in (("m1a", THIGH_COLOUR), ("m1b", THIGH_COLOUR),
+                             ("m2a", SHANK_COLOUR), ("m2b", SHANK_COLOUR)):  # fmt: skip
+            mass = getattr(leg, name)
+            radius = max(mass_radius(mass, mass_scale), 0.004 * size)
+            disc = Circle(
+                (0, 0),
+                radius,
+                facecolor=colour if mass > 0 else "none",
+                edgecolor="black" if mass > 0 else colour,
+                lw=0.8,
+                alpha=0.8,
+                zorder=3,
+            )
+            ax.add_patch(disc)
+            discs[name] = disc
+        joints = {}
+        for name in ("hip", "knee"):
+            joint = Circle((0, 0), 0.012 * size, facecolor="white", edgecolor="black", zorder=4)
+            ax.add_patch(joint)
+            joints[name] = joint
+        mode_text = ax.text(0.03, 0.03, "", transform=ax.transAxes, fontsize=8, color="0.2")
+        panels.append((leg, thigh, shank, discs, joints, trail_line, mode_text))
+
+    feet: list[list[np.ndarray]] = [[] for _ in legs]
+
+    def draw(frame: int):
+        time = times[frame]
+        changed = [clock]
+        if title is None:
+            clock.set_text(f"t = {time:.3f} s")
+        for i, (leg, thigh, shank, discs, joints, trail_line, mode_text) in enumerate(panels):
+            th1, th2, mode = _posture(samples[i], time)
+            geometry = leg_geometry(leg, th1, th2)
+            thigh.set_data(*np.array([geometry["hip"], geometry["knee"]]).T)
+            shank.set_data(*np.array([geometry["knee"], geometry["foot"]]).T)
+            for name, disc in discs.items():
+                disc.center = tuple(geometry[name])
+            for name, joint in joints.items():
+                joint.center = tuple(geometry[name])
+            if frame == 0:
+                feet[i].clear()
+            feet[i].append(geometry["foot"])
+            if trail:
+                trail_line.set_data(*np.array(feet[i]).T)
+            mode_text.set_text(_MODE_TEXT.get(mode, mode))
+            changed += [thigh, shank, trail_line, mode_text, *discs.values(), *joints.values()]
+        return changed
+
+    draw(0)
+    animation = FuncAnimation(fig, draw, frames=times.size, interval=1000 / fps, blit=False)
+    return SwingAnimation(fig, animation, times, int(fps))
+
+
+def save_swing_gif(
+    trajectories: Sequence,
+    path: str | Path,
+    labels: Sequence[str] | None = None,
+    *,
+    dpi: int = 80,
+    **options,
+) -> SwingAnimation:
+    """Build :func:`swing_animation` and write it to ``path`` (atomically) as a GIF.
+    ``options`` go to :func:`swing_animation`.  Returns the animation (already rendered)."""
+    built = swing_animation(trajectories, labels, **options)
+    built.save_gif(path, dpi=dpi)
+    return built
+
+
+def gif_frame_count(data: bytes) -> int:
+    """Number of frames of a GIF given as bytes (for checks and tests)."""
+    from PIL import Image
+
+    with Image.open(io.BytesIO(data)) as image:
+        return int(getattr(image, "n_frames", 1))
+
+
+__all__ = ["SwingAnimation", "gif_frame_count", "save_swing_gif", "swing_animation"]

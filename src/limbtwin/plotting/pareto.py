@@ -1,0 +1,110 @@
+"""The Pareto front of two design objectives, with the reference leg marked and the legs at the
+ends drawn to scale.  Object-oriented matplotlib only::
+
+    from limbtwin import pareto
+    from limbtwin.plotting.pareto import plot_pareto_front
+
+    front = pareto(problem, ("lightest", "min_link_mass_ratio"), points=20)
+    fig = plot_pareto_front(front)
+    fig.savefig("front.png")
+"""
+
+from __future__ import annotations
+
+from matplotlib.axes import Axes
+from matplotlib.figure import Figure
+
+from limbtwin.objectives import OBJECTIVES
+from limbtwin.plotting.legs import plot_legs
+
+FRONT_COLOUR = "#1f77b4"
+END_COLOURS = ("#2ca02c", "#d62728")
+REFERENCE_COLOUR = "0.25"
+
+
+def objective_label(name: str) -> str:
+    """Axis label of an objective: its description and whether it is minimised or maximised."""
+    objective = OBJECTIVES[name]
+    sense = "minimise" if objective.sense == "min" else "maximise"
+    return f"{objective.description}\n[{name}, {sense}]"
+
+
+def _short(name: str) -> str:
+    return name.replace("_", " ")
+
+
+def draw_pareto_front(ax: Axes, front, *, label: str | None = None, reference: bool = True):
+    """Draw ``front`` (a :class:`~limbtwin.pareto.ParetoFront`) onto ``ax``: the points
+    joined in order, both ends marked and named, the reference leg as a star.
+
+    Returns the front's ``Line2D``."""
+    x_name, y_name = front.objectives
+    values = front.values
+    (line,) = ax.plot(
+        values[:, 0],
+        values[:, 1],
+        marker="o",
+        ms=4,
+        lw=1.5,
+        color=FRONT_COLOUR,
+        label=label or ("_nolegend_" if front.collapsed else "Pareto front"),
+        zorder=3,
+    )
+    if len(values):
+        ends = ((0, x_name), (len(values) - 1, y_name))
+        if front.collapsed:
+            ends = ((0, f"{x_name} and {y_name}"),)
+        for (index, name), colour in zip(ends, END_COLOURS, strict=False):
+            x, y = values[index]
+            ax.plot(
+                x, y, marker="o", ms=9, color=colour, mec="black", ls="none", zorder=4,
+                label=f"optimum of {_short(name)}: ({x:.4g}, {y:.4g})",
+            )  # fmt: skip
+    if reference:
+        rx, ry = front.reference_values
+        ax.plot(
+            rx, ry, marker="*", ms=14, color=REFERENCE_COLOUR, mec="black", ls="none", zorder=5,
+            label=f"reference leg: ({rx:.4g}, {ry:.4g})",
+        )  # fmt: skip
+    ax.set_xlabel(objective_label(x_name), fontsize=9)
+    ax.set_ylabel(objective_label(y_name), fontsize=9)
+    ax.grid(True, lw=0.4, alpha=0.5)
+    ax.legend(fontsize=8, loc="best")
+    return line
+
+
+def plot_pareto_front(front, *, title: str | None = None, legs: bool = True) -> Figure:
+    """The front (left) and, when ``legs``, the reference leg and the designs at both ends
+    drawn with their masses to scale (right).  Works for collapsed fronts (one design) and
+    for fronts without points (only the reference is shown, with the status as title)."""
+    has_points = len(front.points) > 0
+    fig = Figure(figsize=(12.5, 5.4) if legs else (6.5, 5.0), layout="constrained")
+    if legs:
+        grid = fig.add_gridspec(1, 2, width_ratios=(1.0, 1.15))
+        front_ax = fig.add_subplot(grid[0, 0])
+        legs_ax = fig.add_subplot(grid[0, 1])
+    else:
+        front_ax = fig.add_subplot()
+    draw_pareto_front(front_ax, front)
+    x_name, y_name = front.objectives
+    status = front.status
+    if front.success and not front.collapsed:
+        status = f"{len(front.points)} points"
+    front_ax.set_title(
+        f"{_short(x_name)} vs {_short(y_name)} ({status}, match: {', '.join(front.problem.match)})",
+        fontsize=9,
+    )
+    if legs:
+        drawings = {"reference": front.problem.reference}
+        if front.collapsed:
+            drawings["optimum of both"] = front.points[0].leg
+        elif has_points:
+            drawings[f"optimum of\n{_short(x_name)}"] = front.points[0].leg
+            drawings[f"optimum of\n{_short(y_name)}"] = front.points[-1].leg
+        plot_legs(drawings, ax=legs_ax, annotate=True)
+        legs_ax.set_title("legs drawn with masses to scale", fontsize=9)
+    fig.suptitle(title or f"Pareto front: {front.problem.name}", fontsize=11)
+    return fig
+
+
+__all__ = ["draw_pareto_front", "objective_label", "plot_pareto_front"]
