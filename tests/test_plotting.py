@@ -1,0 +1,253 @@
+"""Every plotting function of the library draws a figure with the expected artists (lines,
+labels, discs) on the Agg backend, without a display and without pyplot's global state.
+
+The figures' *content* is checked against the data they show (point coordinates, mass disc
+areas, medians, frame counts), not only their existence."""
+
+from __future__ import annotations
+
+import math
+import subprocess
+import sys
+from types import SimpleNamespace
+
+import matplotlib
+import numpy as np
+import pytest
+from matplotlib.figure import Figure
+from matplotlib.lines import Line2D
+from matplotlib.patches import Circle
+
+from limbtwin.leg import PARAMETER_NAMES, Leg
+from limbtwin.objectives import OBJECTIVES
+from limbtwin.pareto import pareto
+from limbtwin.plotting.animation import gif_frame_count, save_swing_gif, swing_animation
+from limbtwin.plotting.legs import DEFAULT_MASS_SCALE, plot_legs
+from limbtwin.plotting.pareto import objective_label, plot_pareto_front
+from limbtwin.problem import DesignProblem
+
+SYS_H = Leg(m1a=4.0, l1a=0.2, m1b=3.5, l1b=0.2, l1=0.6, m2a=2.0, l2a=0.1, m2b=1.5, l2b=0.2, l2=0.5)
+# The lightest kinematic twin of Sys H (one thigh point, one shank point), to 4 digits.
+LIGHT = Leg(m1a=7.1088, l1a=0.3748, m1b=0.0, l1b=0.0, l1=0.6, m2a=0.0, l2a=0.0, m2b=2.7258, l2b=0.2385, l2=0.5)  # fmt: skip
+
+
+def _texts(fig: Figure) -> str:
+    """Every piece of text in a figure (titles, labels, annotations, legends, ticks)."""
+    found = []
+    for artist in fig.findobj(matplotlib.text.Text):
+        if artist.get_text():
+            found.append(artist.get_text())
+    return "\n".join(found)
+
+
+def _render(fig: Figure) -> None:
+    """Draw on the Agg canvas (what savefig does), which catches layout errors."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    FigureCanvasAgg(fig).draw()
+
+
+def _mass_discs(ax) -> list[Circle]:
+    return [p for p in ax.patches if isinstance(p, Circle) and p.get_zorder() == 3]
+
+
+def test_backend_is_agg_and_plotting_never_touches_pyplot():
+    assert matplotlib.get_backend().lower() == "agg"
+    code = (
+        "import sys, matplotlib; matplotlib.use('Agg')\n"
+        "import limbtwin.plotting.legs, limbtwin.plotting.pareto, limbtwin.plotting.animation\n"
+        "import limbtwin.plotting.parameters, limbtwin.plotting.design\n"
+        "try:\n    import limbtwin.plotting.trajectory\nexcept ImportError:\n    pass\n"
+        "from limbtwin.plotting.legs import plot_legs\n"
+        "from limbtwin.leg import Leg\n"
+        "plot_legs(Leg.from_toml('problems/sys_h.toml')).savefig(__import__('io').BytesIO())\n"
+        "print('matplotlib.pyplot' in sys.modules)\n"
+    )
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True, check=True)
+    assert out.stdout.strip() == "False"
+
+
+# -- leg drawings (plotting/legs.py) --------------------------------------------------------
+def test_leg_drawing_has_links_discs_and_labels():
+    fig = plot_legs({"Sys H": SYS_H, "lightest": LIGHT})
+    assert isinstance(fig, Figure)
+    _render(fig)
+    (ax,) = fig.axes
+    text = _texts(fig)
+    assert "Sys H" in text and "lightest" in text and "11 kg" in text
+    assert "m1a 4.00 kg" in text and "m2b 2.73 kg" in text
+    links = [line for line in ax.lines if line.get_linewidth() == 3]
+    assert len(links) == 4  # thigh and shank of each leg
+    # the thigh of the straight Sys H runs from the hip (0, 0) straight down to the knee
+    assert np.allclose(np.c_[links[0].get_data()], [[0.0, 0.0], [0.0, -SYS_H.l1]])
+    discs = _mass_discs(ax)
+    masses = [m for leg in (SYS_H, LIGHT) for m in (leg.m1a, leg.m1b, leg.m2a, leg.m2b) if m > 0]
+    assert len(discs) == len(masses)  # zero masses are open rings, not discs
+    np.testing.assert_allclose(
+        [d.radius**2 / m for d, m in zip(discs, masses, strict=True)], DEFAULT_MASS_SCALE**2
+    )
+
+
+# -- parameter box plots (plotting/parameters.py) -------------------------------------------
+def test_parameter_boxplots_show_medians_and_reference():
+    parameters = pytest.importorskip("limbtwin.plotting.parameters")
+    from limbtwin.family import family
+
+    legs = family(SYS_H, "full").sample(200, seed=1)
+    fig = parameters.parameter_boxplots(legs, reference=SYS_H, title="full set")
+    _render(fig)
+    assert len(fig.axes) == 2
+    text = _texts(fig)
+    assert "full set (200 legs)" in text and "reference" in text
+    for ax, names in zip(fig.axes, (("m1a", "m1b", "m2a", "m2b"), ("l1a", "l1b", "l2a", "l2b")), strict=True):  # fmt: skip
+        assert [t.get_text() for t in ax.get_xticklabels()] == list(names)
+        medians = [line for line in ax.lines if line.get_color() == "red"]
+        assert len(medians) == 4
+        columns = [PARAMETER_NAMES.index(n) for n in names]
+        data = np.array([leg.to_vector() for leg in legs])[:, columns]
+        np.testing.assert_allclose(
+            [line.get_ydata()[0] for line in medians], np.median(data, axis=0), rtol=1e-12
+        )
+        (diamonds,) = [line for line in ax.lines if line.get_marker() == "D"]
+        np.testing.assert_allclose(diamonds.get_ydata(), SYS_H.to_vector()[columns])
+
+
+# -- the Pareto front (plotting/pareto.py) --------------------------------------------------
+@pytest.fixture(scope="module")
+def sys_h_front():
+    problem = DesignProblem(name="Sys H kinematic", reference=SYS_H, match="kinematic")
+    return pareto(problem, ("lightest", "min_link_mass_ratio"), points=6, starts=8)
+
+
+def test_pareto_front_figure(sys_h_front):
+    fig = plot_pareto_front(sys_h_front)
+    _render(fig)
+    front_ax, legs_ax = fig.axes
+    (front_line,) = [line for line in front_ax.lines if line.get_label() == "Pareto front"]
+    np.testing.assert_allclose(np.c_[front_line.get_data()], sys_h_front.values)
+    labels = [line.get_label() for line in front_ax.lines]
+    assert any(label.startswith("optimum of lightest") for label in labels)
+    assert any(label.startswith("optimum of min link mass ratio") for label in labels)
+    (star,) = [line for line in front_ax.lines if line.get_marker() == "*"]
+    assert np.c_[star.get_data()].ravel() == pytest.approx([11.0, 7.5 / 3.5])
+    legend = [t.get_text() for t in front_ax.get_legend().get_texts()]
+    assert any(t.startswith("reference leg") for t in legend)
+    assert OBJECTIVES["lightest"].description in front_ax.get_xlabel()
+    assert "minimise" in front_ax.get_ylabel()
+    text = _texts(fig)
+    assert "reference" in text and "optimum of\nlightest" in text
+    # the legs panel draws the reference and both ends: 3 legs, 2 links each
+    assert len([line for line in legs_ax.lines if line.get_linewidth() == 3]) == 6
+    ends_mass = f"{sys_h_front.points[0].leg.total_mass:.4g} kg"
+    assert ends_mass in text
+
+
+def test_pareto_front_figure_collapsed_and_empty(sys_h_front):
+    problem = DesignProblem(name="Sys H full", reference=SYS_H, match="full")
+    collapsed = pareto(problem, ("lightest", "max_distal_mass"), points=4, starts=4)
+    fig = plot_pareto_front(collapsed)
+    _render(fig)
+    front_ax, legs_ax = fig.axes
+    assert any(line.get_label().startswith("optimum of lightest and max distal mass") for line in front_ax.lines)  # fmt: skip
+    assert "optimum of both" in _texts(fig)
+    assert len([line for line in legs_ax.lines if line.get_linewidth() == 3]) == 4
+    assert "maximise" in objective_label("max_distal_mass")
+    # a front without points still draws: the reference only, the status in the title
+    empty = SimpleNamespace(
+        objectives=sys_h_front.objectives, values=np.empty((0, 2)), points=(), collapsed=False,
+        success=False, status="infeasible", problem=sys_h_front.problem,
+        reference_values=sys_h_front.reference_values,
+    )  # fmt: skip
+    fig = plot_pareto_front(empty, legs=False)
+    _render(fig)
+    assert "infeasible" in fig.axes[0].get_title()
+
+
+# -- the swing animation (plotting/animation.py) --------------------------------------------
+def _synthetic_trajectory(leg: Leg, amplitude: float, wall=None):
+    """A Trajectory-like swing: theta1 = -A cos(2 pi t), theta2 a flexion bump."""
+    t = np.linspace(0.0, 1.0, 201)
+    theta = np.c_[-amplitude * np.cos(2 * np.pi * t), 0.4 * np.sin(np.pi * t) ** 2]
+    mode = np.where(theta[:, 1] > 1e-3, "free", "locked")
+    scenario = SimpleNamespace(wall=wall)
+    return SimpleNamespace(t=t, theta=theta, mode=mode, on_grid=np.ones(t.size, bool), leg=leg, scenario=scenario)  # fmt: skip
+
+
+def test_swing_animation_draws_each_leg_and_writes_a_gif(tmp_path):
+    wall = SimpleNamespace(distance=0.44)
+    a = _synthetic_trajectory(SYS_H, 0.5, wall)
+    b = _synthetic_trajectory(LIGHT, 0.5, wall)
+    built = swing_animation([a, b], ["Sys H", "lightest twin"], fps=10, speed=1.0)
+    assert isinstance(built.figure, Figure) and len(built.figure.axes) == 2
+    assert built.frames == 11  # t = 0, 0.1, ..., 1.0
+    for ax, label, leg in zip(built.figure.axes, ("Sys H", "lightest twin"), (SYS_H, LIGHT), strict=True):  # fmt: skip
+        assert ax.get_title() == f"{label}\n{leg.total_mass:.4g} kg"
+        thigh, shank = [line for line in ax.lines if line.get_linewidth() == 3]
+        # frame 0: theta1 = -0.5, theta2 = 0 -> the straight leg points back-down
+        knee = np.array([math.sin(-0.5), -math.cos(-0.5)]) * leg.l1
+        assert np.c_[thigh.get_data()][1] == pytest.approx(knee)
+        assert np.c_[shank.get_data()][1] == pytest.approx(knee / leg.l1 * (leg.l1 + leg.l2))
+        assert any(line.get_xdata()[0] == 0.44 for line in ax.lines if len(line.get_xdata()) == 2 and line.get_xdata()[0] == line.get_xdata()[1])  # fmt: skip
+    path = tmp_path / "swing.gif"
+    built.save_gif(path, dpi=40)
+    data = path.read_bytes()
+    assert data[:6] == b"GIF89a" and gif_frame_count(data) == 11
+    # after the last frame (t = 1: theta1 = -0.5 again) the mode text says the knee locked
+    assert "knee locked" in _texts(built.figure)
+
+
+def test_swing_gif_from_simulated_trajectories(tmp_path):
+    simulation = pytest.importorskip("limbtwin.simulation")
+    from limbtwin.scenario import Scenario, Wall
+
+    scenario = Scenario(
+        theta1=-math.radians(30),
+        theta2=0.0,
+        omega1=0.0,
+        omega2=0.0,
+        duration=0.6,
+        wall=Wall(distance=0.44),
+    )
+    trajectories = [simulation.simulate(leg, scenario) for leg in (SYS_H, LIGHT)]
+    built = save_swing_gif(trajectories, tmp_path / "twins.gif", ["Sys H", "twin"], fps=10, dpi=40)
+    assert gif_frame_count((tmp_path / "twins.gif").read_bytes()) == built.frames == 7
+
+
+def test_swing_animation_rejects_bad_input():
+    a = _synthetic_trajectory(SYS_H, 0.5)
+    with pytest.raises(ValueError, match="no trajectories"):
+        swing_animation([])
+    with pytest.raises(ValueError, match="labels"):
+        swing_animation([a, a], ["one"])
+    with pytest.raises(ValueError, match="fps"):
+        swing_animation([a], fps=0)
+    with pytest.raises(ValueError, match="frames"):
+        swing_animation([a], fps=100, speed=0.01)
+
+
+# -- the trajectory overlay (plotting/trajectory.py, the simulator's) -----------------------
+def test_trajectory_overlay_has_a_line_per_leg_and_event_lines():
+    plotting_trajectory = pytest.importorskip("limbtwin.plotting.trajectory")
+    simulation = pytest.importorskip("limbtwin.simulation")
+    from limbtwin.scenario import Scenario, Wall
+
+    scenario = Scenario(
+        theta1=-math.radians(30),
+        theta2=0.0,
+        omega1=0.0,
+        omega2=0.0,
+        duration=1.0,
+        wall=Wall(distance=0.44),
+    )
+    trajectories = [simulation.simulate(leg, scenario) for leg in (SYS_H, LIGHT)]
+    fig = plotting_trajectory.plot_trajectories(trajectories, labels=["Sys H", "lightest"])
+    assert isinstance(fig, Figure)
+    _render(fig)
+    text = _texts(fig)
+    assert "Sys H" in text and "lightest" in text
+    data_lines = [
+        line for ax in fig.axes for line in ax.lines
+        if isinstance(line, Line2D) and len(line.get_xdata()) == len(trajectories[0].t)
+    ]  # fmt: skip
+    assert len(data_lines) >= 2 * 4  # angles, accelerations, hip and knee force, per leg
+    assert len(fig.axes) >= 4
