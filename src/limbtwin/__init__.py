@@ -10,6 +10,8 @@ from limbtwin.coefficients import (
     coefficient_vector,
 )
 from limbtwin.design import DesignResult, DesignRun, solve
+from limbtwin.family import LegFamily, family
+from limbtwin.gridsearch import GridSearchResult, paper_grid_search
 from limbtwin.leg import PARAMETER_NAMES, Leg, LegError, read_leg
 from limbtwin.model import (
     STANDARD_GRAVITY,
@@ -20,6 +22,7 @@ from limbtwin.model import (
 from limbtwin.objectives import OBJECTIVES
 from limbtwin.pareto import ParetoFront, pareto
 from limbtwin.problem import DesignProblem
+from limbtwin.weights import WeightPlacement, place_weights
 
 __version__ = "0.1.0"
 
@@ -36,14 +39,20 @@ __all__ = [
     "DesignRun",
     "DynamicsModel",
     "FileFormatError",
+    "GridSearchResult",
     "Leg",
     "LegError",
+    "LegFamily",
     "ParetoFront",
+    "WeightPlacement",
     "coefficient_model",
     "coefficient_values",
     "coefficient_vector",
+    "family",
+    "paper_grid_search",
     "pareto",
     "physical_model",
+    "place_weights",
     "read_leg",
     "solve",
 ]

@@ -24,7 +24,10 @@ two-point realisation: :attr:`WeightPlacement.equivalent_leg` is a ten-parameter
 
 from __future__ import annotations
 
+import contextlib
 import math
+import os
+import sys
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
@@ -240,6 +243,29 @@ def equivalent_leg(leg: Leg, weights: Sequence[Weight]) -> Leg:
     return Leg(m1a, l1a, m1b, l1b, leg.l1, m2a, l2a, m2b, l2b, leg.l2)
 
 
+@contextlib.contextmanager
+def _quiet_native_stdout():
+    """Silence the HiGHS licence banner, which the C++ library prints to file descriptor 1."""
+    try:
+        sys.stdout.flush()
+        saved = os.dup(1)
+    except (OSError, ValueError, AttributeError):
+        yield
+        return
+    try:
+        with open(os.devnull, "w") as devnull:
+            os.dup2(devnull.fileno(), 1)
+            yield
+    finally:
+        os.dup2(saved, 1)
+        os.close(saved)
+
+
+def _solve(problem: cp.Problem, solver: str) -> None:
+    with _quiet_native_stdout():
+        problem.solve(solver=solver)
+
+
 def place_weights(
     leg: Leg,
     target: Leg,
@@ -281,7 +307,7 @@ def place_weights(
     status, kind, solver, value = "infeasible", "LP", "HIGHS", None
     lp_status = "not solved: a constant coefficient differs"
     if lp_possible:
-        lp.solve(solver=cp.HIGHS)
+        _solve(lp, cp.HIGHS)
         status = lp_status = lp.status
         if status in (cp.OPTIMAL, cp.OPTIMAL_INACCURATE):
             value = np.clip(np.asarray(x.value, dtype=float), lower, upper)
@@ -292,7 +318,7 @@ def place_weights(
     if not exact:
         kind, solver = "QP", "CLARABEL"
         lsq = cp.Problem(cp.Minimize(cp.sum_squares(A @ x - rhs)), box)
-        lsq.solve(solver=cp.CLARABEL)
+        _solve(lsq, cp.CLARABEL)
         status = f"LP {lp_status}; QP {lsq.status}"
         value = np.clip(np.asarray(x.value, dtype=float), lower, upper)
         best = float(np.sum((A @ value - rhs) ** 2))
@@ -300,7 +326,7 @@ def place_weights(
         # the same for all of them (strict convexity in A w), so they are {w : A w = A w*}
         fit = A @ value
         lightest = cp.Problem(cp.Minimize(cp.sum(x)), [A @ x == fit, *box])
-        lightest.solve(solver=cp.HIGHS)
+        _solve(lightest, cp.HIGHS)
         if lightest.status == cp.OPTIMAL:
             candidate = np.clip(np.asarray(x.value, dtype=float), lower, upper)
             if np.sum((A @ candidate - rhs) ** 2) <= best * (1 + 1e-9) + 1e-15:

@@ -10,7 +10,7 @@ import sys
 from limbtwin._toml import FileFormatError
 
 # Order is the order of ``limbtwin --help``.
-SUBCOMMAND_MODULES = ("coefficients", "design", "pareto")
+SUBCOMMAND_MODULES = ("coefficients", "design", "pareto", "family", "weights")
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 
