@@ -9,6 +9,7 @@ just past each end.
 from __future__ import annotations
 
 import math
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -283,3 +284,46 @@ def test_bad_inputs_are_rejected():
     fam = family(SYS_H, "full")
     with pytest.raises(ValueError, match="outside"):
         fam.member(0.3, 0.1)
+
+
+# -- command line ----------------------------------------------------------------------------
+
+
+def test_cli_family_full_writes_every_output(tmp_path):
+    import json
+
+    from limbtwin.cli import main
+
+    out = tmp_path / "fam"
+    assert main(["family", "problems/sys_h_full_family.toml", "--samples", "40", "--grid",
+                 "0.05", "--paper-step", "0.1", "--out", str(out)]) == 0  # fmt: skip
+    for name in ("family.csv", "summary.json", "parameters.png", "extremes.png", "grid.png"):
+        assert (out / name).stat().st_size > 0
+    lines = (out / "family.csv").read_text().splitlines()
+    assert lines[0].split(",") == list(PARAMETER_NAMES)
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["counts"]["samples"] == 40 and len(lines) == 1 + summary["counts"]["members"]
+    assert summary["family"]["ranges"]["l1a"] == pytest.approx([0.0, 6 / 23])
+    grid = summary["paper_grid_search"]
+    assert grid["paper_count"] == 60 and grid["readings"][0]["count"] == 1
+    for row in lines[1:]:
+        leg = Leg.from_vector([float(v) for v in row.split(",")])
+        assert _max_coefficient_error(leg, SYS_H, "full") <= COEFF_RTOL
+
+
+def test_cli_family_kinematic_and_errors(tmp_path):
+    from limbtwin.cli import main
+
+    text = Path("problems/sys_h_full_family.toml").read_text()
+    kin = tmp_path / "kin.toml"
+    kin.write_text(text.replace('coefficients = "full"', 'coefficients = "kinematic"'))
+    out = tmp_path / "kin"
+    assert main(["family", str(kin), "--samples", "100", "--paper-step", "0.1",
+                 "--out", str(out)]) == 0  # fmt: skip
+    assert len((out / "family.csv").read_text().splitlines()) == 101
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace('coefficients = "full"', 'coefficients = ["a", "d"]'))
+    assert main(["family", str(bad), "--out", str(tmp_path / "bad")]) == 2
+    empty = tmp_path / "empty.toml"
+    empty.write_text(text + "\n[bounds]\nl1 = [0.1, 0.5]\n")
+    assert main(["family", str(empty), "--out", str(tmp_path / "empty")]) == 1

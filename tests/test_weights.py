@@ -4,6 +4,7 @@ scipy's bounded least squares, coefficients of the weighted leg from first princ
 from __future__ import annotations
 
 import itertools
+from pathlib import Path
 
 import numpy as np
 import pytest
@@ -164,3 +165,27 @@ def test_simulated_differences_of_an_exact_placement_are_tiny():
     result = place_weights(PROSTHESIS, SYS_H, positions, 3.0, "full", simulate=True)
     assert result.exact and result.comparison is not None
     assert result.comparison.max_abs_dtheta < 1e-6
+
+
+def test_cli_weights_example_and_exit_codes(tmp_path):
+    import json
+
+    from limbtwin.cli import main
+
+    out = tmp_path / "w"
+    assert main(["weights", "problems/weights_example.toml", "--out", str(out),
+                 "--no-simulate"]) == 0  # fmt: skip
+    result = json.loads((out / "weights.json").read_text())
+    # e must grow by 1.02 kg m and no weight adds more than l1 = 0.6 m of e per kg
+    assert result["exact"] and result["total_added_mass"] == pytest.approx(1.7, rel=1e-9)
+    assert (out / "equivalent_leg.toml").exists()
+    text = Path("problems/weights_example.toml").read_text()
+    swapped = tmp_path / "swapped.toml"  # weight Sys H to match the lighter prosthesis
+    swapped.write_text(
+        text.replace("[leg]", "[tmp]").replace("[target]", "[leg]").replace("[tmp]", "[target]")
+    )
+    assert main(["weights", str(swapped), "--out", str(tmp_path / "s"), "--no-simulate"]) == 1
+    assert not json.loads((tmp_path / "s" / "weights.json").read_text())["exact"]
+    bad = tmp_path / "bad.toml"
+    bad.write_text(text.replace("[limits]", "[limits]\nfoot = 1.0"))
+    assert main(["weights", str(bad), "--out", str(tmp_path / "b")]) == 2
