@@ -327,3 +327,43 @@ def test_cli_family_kinematic_and_errors(tmp_path):
     empty = tmp_path / "empty.toml"
     empty.write_text(text + "\n[bounds]\nl1 = [0.1, 0.5]\n")
     assert main(["family", str(empty), "--out", str(tmp_path / "empty")]) == 1
+
+
+# -- the design optimiser's optima lie in the family -----------------------------------------
+
+
+@pytest.mark.parametrize(
+    "path, match, check",
+    [
+        ("problems/sys_h_lightest.toml", "kinematic", "lightest"),
+        ("problems/sys_h_min_ratio.toml", "kinematic", "lowest_link_mass_ratio"),
+        ("problems/sys_h_max_distal.toml", "kinematic", "max_m2b"),
+        ("problems/sys_h_full_max_distal.toml", "full", "max_m2b"),
+    ],
+)
+def test_design_optima_lie_in_the_family(path, match, check, full_h, kin_h):
+    """IPOPT's best design (limbtwin.design, independent code) is a member of the exact family,
+    and its objective equals the family's own extreme."""
+    design = pytest.importorskip("limbtwin.design")
+    from limbtwin.problem import DesignProblem
+
+    run = design.solve(DesignProblem.from_toml(path), starts=8, seed=0)
+    assert run.success
+    best = run.best.leg
+    fam = kin_h if match == "kinematic" else full_h
+    assert fam.contains(best, rtol=1e-7)
+    if check == "lightest":
+        assert best.total_mass == pytest.approx(fam.extremes()["lightest"].total_mass, rel=1e-7)
+    elif check == "lowest_link_mass_ratio":
+        ext = fam.extremes()[check]
+        ratio = ext.thigh_mass / ext.shank_mass
+        assert best.thigh_mass / best.shank_mass == pytest.approx(ratio, rel=1e-7)
+    else:
+        # m2b = s t^2/(t^2 + v) grows as the inner shank mass moves to the knee (l2a -> 0),
+        # where m2b = d^2/a (and the 3 kg bound is not active)
+        chart = list(fam.free_values(best))
+        chart[fam.names.index("l2a")] = fam.ranges["l2a"][0]
+        top = fam.member(*chart)
+        assert max(leg.m2b for leg in fam.sample(500, seed=9)) <= top.m2b + 1e-12
+        assert best.m2b == pytest.approx(top.m2b, rel=1e-7)
+        assert top.m2b == pytest.approx(D * D / A, rel=1e-12)
