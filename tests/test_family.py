@@ -367,3 +367,18 @@ def test_design_optima_lie_in_the_family(path, match, check, full_h, kin_h):
         assert max(leg.m2b for leg in fam.sample(500, seed=9)) <= top.m2b + 1e-12
         assert best.m2b == pytest.approx(top.m2b, rel=1e-7)
         assert top.m2b == pytest.approx(D * D / A, rel=1e-12)
+
+
+def test_design_md_singular_mass_matrix_needs_no_massless_thigh():
+    """DESIGN.md §3 says ``a f = b^2`` only "for a massless thigh and a single-point shank".
+    In fact a f - b^2 = a T2 + l1^2 (a s - d^2) (T2: the thigh's own second moment), so any
+    thigh whose mass all sits AT THE HIP (T2 = 0) will do: here 3 kg on the hip joint."""
+    leg = Leg(
+        m1a=2.0, l1a=0.0, m1b=1.0, l1b=0.0, l1=0.5, m2a=1.2, l2a=0.3, m2b=0.8, l2b=0.0, l2=0.4
+    )
+    c = Coefficients.of(leg)
+    assert leg.thigh_mass == 3.0
+    assert c.a * c.f - c.b**2 == pytest.approx(0.0, abs=1e-15)
+    # the mass matrix at theta2 = 0 (DESIGN.md §3) is singular
+    M = np.array([[c.f + c.a + 2 * c.b, -(c.a + c.b)], [-(c.a + c.b), c.a]])
+    assert abs(np.linalg.det(M)) < 1e-14
