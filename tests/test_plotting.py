@@ -23,7 +23,7 @@ from limbtwin.objectives import OBJECTIVES
 from limbtwin.pareto import pareto
 from limbtwin.plotting.animation import gif_frame_count, save_swing_gif, swing_animation
 from limbtwin.plotting.legs import DEFAULT_MASS_SCALE, plot_legs
-from limbtwin.plotting.pareto import objective_label, plot_pareto_front
+from limbtwin.plotting.pareto import draw_pareto_front, objective_label, plot_pareto_front
 from limbtwin.problem import DesignProblem
 
 SYS_H = Leg(m1a=4.0, l1a=0.2, m1b=3.5, l1b=0.2, l1=0.6, m2a=2.0, l2a=0.1, m2b=1.5, l2b=0.2, l2=0.5)
@@ -140,6 +140,11 @@ def test_pareto_front_figure(sys_h_front):
     assert len([line for line in legs_ax.lines if line.get_linewidth() == 3]) == 6
     ends_mass = f"{sys_h_front.points[0].leg.total_mass:.4g} kg"
     assert ends_mass in text
+    # overlay a second front on the same axes: one more line, no more end or reference markers
+    before = len(front_ax.lines)
+    line = draw_pareto_front(front_ax, sys_h_front, label="again", ends=False, reference=False, color="#ff7f0e")  # fmt: skip
+    assert len(front_ax.lines) == before + 1 and line.get_label() == "again"
+    assert matplotlib.colors.to_hex(line.get_color()) == "#ff7f0e"
 
 
 def test_pareto_front_figure_collapsed_and_empty(sys_h_front):

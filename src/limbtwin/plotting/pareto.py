@@ -33,9 +33,19 @@ def _short(name: str) -> str:
     return name.replace("_", " ")
 
 
-def draw_pareto_front(ax: Axes, front, *, label: str | None = None, reference: bool = True):
+def draw_pareto_front(
+    ax: Axes,
+    front,
+    *,
+    label: str | None = None,
+    reference: bool = True,
+    ends: bool = True,
+    color: str = FRONT_COLOUR,
+):
     """Draw ``front`` (a :class:`~limbtwin.pareto.ParetoFront`) onto ``ax``: the points
-    joined in order, both ends marked and named, the reference leg as a star.
+    joined in order, both ends marked and named (``ends``), the reference leg as a star
+    (``reference``).  Call it again on the same Axes to overlay another front (give it a
+    ``label`` and a ``color``).
 
     Returns the front's ``Line2D``."""
     x_name, y_name = front.objectives
@@ -46,15 +56,15 @@ def draw_pareto_front(ax: Axes, front, *, label: str | None = None, reference: b
         marker="o",
         ms=4,
         lw=1.5,
-        color=FRONT_COLOUR,
+        color=color,
         label=label or ("_nolegend_" if front.collapsed else "Pareto front"),
         zorder=3,
     )
-    if len(values):
-        ends = ((0, x_name), (len(values) - 1, y_name))
+    if ends and len(values):
+        marked = ((0, x_name), (len(values) - 1, y_name))
         if front.collapsed:
-            ends = ((0, f"{x_name} and {y_name}"),)
-        for (index, name), colour in zip(ends, END_COLOURS, strict=False):
+            marked = ((0, f"{x_name} and {y_name}"),)
+        for (index, name), colour in zip(marked, END_COLOURS, strict=False):
             x, y = values[index]
             ax.plot(
                 x, y, marker="o", ms=9, color=colour, mec="black", ls="none", zorder=4,
