@@ -128,6 +128,15 @@ class GridSearchResult:
         return float(values[best]), int(counts[best])
 
     def to_dict(self) -> dict:
+        """JSON-ready counts; the chart coordinates on the exact family (``free_values``,
+        named by ``free_parameters``) are listed for the exact readings and the closest."""
+        names = list(self.family.names) if self.family is not None else []
+        readings = []
+        for r in self.readings:
+            entry = r.to_dict(self.paper_count)
+            if r.tolerance == EXACT_TOLERANCE or r is self.closest:
+                entry["free_values"] = np.round(r.free_values, 12).tolist()
+            readings.append(entry)
         return {
             "match": self.match,
             "step": self.step,
@@ -135,7 +144,8 @@ class GridSearchResult:
             "placeable_length_combinations": self.placeable,
             "paper_count": self.paper_count,
             "closest_reading": self.closest.name,
-            "readings": [r.to_dict(self.paper_count) for r in self.readings],
+            "free_parameters": names,
+            "readings": readings,
         }
 
 
