@@ -52,10 +52,8 @@ def default_bounds(reference: Leg) -> dict[str, tuple[float, float]]:
 
 def parse_scenario(table: Mapping, where: str = "scenario"):
     """The problem's ``[scenario]`` table as a :class:`limbtwin.scenario.Scenario`."""
-    try:
-        from limbtwin.scenario import Scenario
-    except ImportError:  # the simulator is being written: keep the raw table until it lands
-        return MappingProxyType(dict(table))
+    from limbtwin.scenario import Scenario
+
     return Scenario.from_mapping(table, where=where)
 
 

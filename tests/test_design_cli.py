@@ -1,0 +1,109 @@
+"""``limbtwin design``: files written, verification by simulation, exit codes (issue 4)."""
+
+from __future__ import annotations
+
+import json
+
+import pytest
+
+from limbtwin._toml import dumps_toml, read_toml
+from limbtwin.cli import main
+from limbtwin.coefficients import KINEMATIC, Coefficients
+from limbtwin.leg import Leg
+
+SYS_H = Leg.from_toml("problems/sys_h.toml")
+
+
+@pytest.fixture(scope="module")
+def lightest_out(tmp_path_factory):
+    out = tmp_path_factory.mktemp("lightest")
+    code = main(["design", "problems/sys_h_lightest.toml", "--out", str(out), "--starts", "16"])
+    return code, out
+
+
+def test_design_writes_every_file_and_verifies(lightest_out):
+    code, out = lightest_out
+    assert code == 0
+    for name in ("designs.json", "best.toml", "verification.json", "design.png"):
+        assert (out / name).is_file() and (out / name).stat().st_size > 0, name
+    designs = json.loads((out / "designs.json").read_text())
+    assert designs["status"] == "solved" and designs["starts"] == 16
+    best = designs["designs"][0]
+    for key in ("leg", "coefficients", "objective", "max_rel_residual", "status"):
+        assert key in best
+    # best.toml is a leg file of the best design, kinematically equivalent to Sys H and
+    # more than 10 % lighter (the paper's grid best).
+    leg = Leg.from_toml(out / "best.toml")
+    assert leg.to_dict() == pytest.approx(best["leg"], rel=1e-15)
+    assert Coefficients.of(SYS_H).max_relative_residual(Coefficients.of(leg), KINEMATIC) < 1e-8
+    assert leg.total_mass < 0.9 * SYS_H.total_mass
+    verification = json.loads((out / "verification.json").read_text())
+    for key in ("max_abs_dtheta", "max_abs_dF_hip", "max_abs_dF_knee", "max_event_dt"):
+        assert isinstance(verification[key], float)
+    assert verification["level"] == "kinematic" and verification["passed"] is True
+    assert verification["max_abs_dtheta"] <= 1e-6
+    assert verification["max_event_dt"] <= 1e-6
+    # Kinematic equivalence does not preserve the joint forces (a lighter leg loads the hip
+    # less): the differences are reported, and they are not small.
+    assert verification["max_abs_dF_hip"] > 1e-3
+    assert (out / "design.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+
+
+def test_summary_table_on_stdout(capsys, tmp_path):
+    code = main(
+        ["design", "problems/sys_h_min_ratio.toml", "--out", str(tmp_path), "--starts", "8"]
+    )
+    assert code == 0
+    text = capsys.readouterr().out
+    assert "min_link_mass_ratio" in text and "rank" in text and "verification" in text
+    assert "best design" in text
+
+
+def test_full_set_verification_checks_the_forces(tmp_path):
+    code = main(["design", "problems/sys_h_full_max_distal.toml", "--out", str(tmp_path), "--starts", "8"])  # fmt: skip
+    assert code == 0
+    verification = json.loads((tmp_path / "verification.json").read_text())
+    assert verification["level"] == "full" and verification["passed"] is True
+    assert verification["max_abs_dF_hip"] <= 1e-6 and verification["max_abs_dF_knee"] <= 1e-6
+
+
+def test_infeasible_problem_exits_1_with_a_message(tmp_path, capsys):
+    document = read_toml("problems/transtibial.toml")
+    document["bounds"]["m2a"] = [0.5, 1.5]  # the shank can weigh at most 3 kg < 3.5 kg
+    document["bounds"]["m2b"] = [0.8, 1.5]
+    problem = tmp_path / "light_shank.toml"
+    problem.write_text(dumps_toml(document))
+    out = tmp_path / "out"
+    code = main(["design", str(problem), "--out", str(out), "--starts", "4"])
+    assert code == 1
+    err = capsys.readouterr().err
+    assert "infeasible" in err and "least-violating design" in err
+    designs = json.loads((out / "designs.json").read_text())
+    assert designs["status"] == "infeasible" and designs["designs"] == []
+    assert designs["least_violating"]["max_rel_residual"] > 1e-6
+    assert not (out / "best.toml").exists()
+
+
+@pytest.mark.parametrize(
+    ("argv_tail", "words"),
+    [
+        (["--starts", "0"], "--starts"),
+        (["--seed", "-1"], "--seed"),
+    ],
+)
+def test_bad_arguments_exit_2(tmp_path, capsys, argv_tail, words):
+    code = main(["design", "problems/sys_h_lightest.toml", "--out", str(tmp_path), *argv_tail])
+    assert code == 2
+    assert words in capsys.readouterr().err
+
+
+def test_bad_problem_file_exits_2_naming_the_key(tmp_path, capsys):
+    document = read_toml("problems/sys_h_lightest.toml")
+    document["bounds"] = {"m2b": [3.0, 0.1]}
+    problem = tmp_path / "swapped.toml"
+    problem.write_text(dumps_toml(document))
+    code = main(["design", str(problem), "--out", str(tmp_path / "out")])
+    assert code == 2
+    err = capsys.readouterr().err.strip().splitlines()
+    assert len(err) == 1 and "bounds.m2b" in err[0] and "swap" in err[0]
+    assert not (tmp_path / "out").exists()
