@@ -189,3 +189,13 @@ def test_cli_weights_example_and_exit_codes(tmp_path):
     bad = tmp_path / "bad.toml"
     bad.write_text(text.replace("[limits]", "[limits]\nfoot = 1.0"))
     assert main(["weights", str(bad), "--out", str(tmp_path / "b")]) == 2
+
+
+def test_simulated_differences_of_a_least_squares_placement_are_reported():
+    pytest.importorskip("limbtwin.comparison")
+    positions = {"thigh": [0.2, 0.4], "shank": [0.1, 0.3, 0.5]}
+    result = place_weights(SYS_H, PROSTHESIS, positions, 3.0, "full", simulate=True)
+    assert not result.exact and result.comparison is not None
+    # not equivalent: the swing differs visibly, and the report says so
+    assert result.comparison.max_abs_dtheta > 1e-3
+    assert result.to_dict()["comparison"]["max_abs_dtheta"] == result.comparison.max_abs_dtheta
