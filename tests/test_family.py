@@ -382,3 +382,23 @@ def test_design_md_singular_mass_matrix_needs_no_massless_thigh():
     # the mass matrix at theta2 = 0 (DESIGN.md §3) is singular
     M = np.array([[c.f + c.a + 2 * c.b, -(c.a + c.b)], [-(c.a + c.b), c.a]])
     assert abs(np.linalg.det(M)) < 1e-14
+
+
+def test_family_members_swing_like_sys_h(full_h, kin_h):
+    """Simulated with the physical-parameter dynamics (DESIGN.md §4): full-set members move and
+    load like Sys H; kinematic members move alike but load the joints differently."""
+    pytest.importorskip("limbtwin.comparison")
+    from limbtwin.comparison import compare
+    from limbtwin.scenario import Scenario
+    from limbtwin.simulation import simulate
+
+    scenario = Scenario.default_swing(SYS_H)
+    reference = simulate(SYS_H, scenario)
+    corner = full_h.corners()["l1a max, l2a max"]
+    c = compare(reference, simulate(corner, scenario))
+    assert c.events_agree and c.max_abs_dtheta < 1e-6
+    assert c.max_abs_dF_hip < 1e-6 and c.max_abs_dF_knee < 1e-6
+    lightest = kin_h.extremes()["lightest"]
+    c = compare(reference, simulate(lightest, scenario))
+    assert c.events_agree and c.max_abs_dtheta < 1e-6
+    assert c.max_abs_dF_hip > 1.0  # 1.2 kg lighter: at rest alone the hip carries 11.6 N less
