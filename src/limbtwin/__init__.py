@@ -9,6 +9,7 @@ from limbtwin.coefficients import (
     coefficient_values,
     coefficient_vector,
 )
+from limbtwin.comparison import TrajectoryComparison, compare
 from limbtwin.design import DesignResult, DesignRun, solve
 from limbtwin.family import LegFamily, family
 from limbtwin.gridsearch import GridSearchResult, paper_grid_search
@@ -22,6 +23,8 @@ from limbtwin.model import (
 from limbtwin.objectives import OBJECTIVES
 from limbtwin.pareto import ParetoFront, pareto
 from limbtwin.problem import DesignProblem
+from limbtwin.scenario import Scenario, Wall
+from limbtwin.simulation import Trajectory, simulate
 from limbtwin.weights import WeightPlacement, place_weights
 
 __version__ = "0.1.0"
@@ -44,15 +47,21 @@ __all__ = [
     "LegError",
     "LegFamily",
     "ParetoFront",
+    "Scenario",
+    "Trajectory",
+    "TrajectoryComparison",
+    "Wall",
     "WeightPlacement",
     "coefficient_model",
     "coefficient_values",
     "coefficient_vector",
+    "compare",
     "family",
     "paper_grid_search",
     "pareto",
     "physical_model",
     "place_weights",
     "read_leg",
+    "simulate",
     "solve",
 ]

@@ -10,7 +10,9 @@ import sys
 from limbtwin._toml import FileFormatError
 
 # Order is the order of ``limbtwin --help``.
-SUBCOMMAND_MODULES = ("coefficients", "design", "pareto", "family", "weights")
+SUBCOMMAND_MODULES = (
+    "coefficients", "design", "pareto", "family", "weights", "simulate", "compare",
+)  # fmt: skip
 
 EXIT_OK, EXIT_FAILED, EXIT_BAD_INPUT = 0, 1, 2
 

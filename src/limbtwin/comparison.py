@@ -1,0 +1,128 @@
+"""Compare two simulated trajectories: do two legs move and load the body alike?
+
+Samples are compared on the output-grid times the two trajectories share (the pre- and
+post-event samples are not on the grid and are not compared).  Angles are continuous, so
+they are compared at every common time.  Angular velocities jump at impacts, and
+accelerations and joint forces jump at every event; a grid sample that falls between
+the two trajectories' times of the same event would compare the two sides of a jump.
+Such samples are excluded for omega, alpha and the forces: every event pair (the i-th
+event of each trajectory) excludes ``[min(t_a, t_b) - event_guard, max(t_a, t_b) +
+event_guard]``, an event without a partner ``[t - event_guard, t + event_guard]``.
+Impulses themselves are not part of the samples (they are in the event logs).
+"""
+
+from __future__ import annotations
+
+from dataclasses import asdict, dataclass
+
+import numpy as np
+
+from limbtwin.trajectory import Trajectory
+
+TIME_MATCH = 1e-9
+"""Two grid times closer than this (s) are the same sample time."""
+
+
+@dataclass(frozen=True)
+class TrajectoryComparison:
+    """Largest absolute differences between two trajectories (SI units, radians).
+
+    ``event_time_differences``: ``|t_a - t_b|`` of the i-th events, for the events both
+    logs have; ``events_agree``: the two logs list the same kinds in the same order.
+    """
+
+    max_abs_dtheta: float
+    max_abs_domega: float
+    max_abs_dalpha: float
+    max_abs_dF_hip: float
+    max_abs_dF_knee: float
+    event_time_differences: list[float]
+    max_event_dt: float
+    events_agree: bool
+    message: str
+    samples: int
+    excluded_samples: int
+
+    def to_dict(self) -> dict:
+        return asdict(self)
+
+
+def _common_times(a: np.ndarray, b: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """Indices (into a and b) of the times present in both sorted arrays."""
+    if len(a) == 0 or len(b) == 0:
+        return np.zeros(0, int), np.zeros(0, int)
+    j = np.clip(np.searchsorted(b, a), 1, len(b) - 1) if len(b) > 1 else np.zeros(len(a), int)
+    candidates = np.stack([j - 1, j]) if len(b) > 1 else j[None, :]
+    distance = np.abs(b[candidates] - a[None, :])
+    nearest = candidates[np.argmin(distance, axis=0), np.arange(len(a))]
+    match = np.abs(b[nearest] - a) <= TIME_MATCH
+    return np.nonzero(match)[0], nearest[match]
+
+
+def compare(a: Trajectory, b: Trajectory, *, event_guard: float = 1e-9) -> TrajectoryComparison:
+    """Compare trajectory ``b`` against ``a`` (see the module docstring for the rules).
+
+    Raises ValueError when the two trajectories share no output-grid time.
+    """
+    ia_grid, ib_grid = np.nonzero(a.on_grid)[0], np.nonzero(b.on_grid)[0]
+    ka, kb = _common_times(a.t[ia_grid], b.t[ib_grid])
+    if len(ka) == 0:
+        raise ValueError(
+            "the trajectories share no output time: simulate both with the same output_step"
+        )
+    ia, ib = ia_grid[ka], ib_grid[kb]
+    t = a.t[ia]
+
+    kinds_a = [e.kind for e in a.events]
+    kinds_b = [e.kind for e in b.events]
+    paired = min(len(a.events), len(b.events))
+    dts = [abs(a.events[i].t - b.events[i].t) for i in range(paired)]
+    agree = kinds_a == kinds_b
+
+    keep = np.ones(len(t), dtype=bool)
+    intervals = [
+        (min(a.events[i].t, b.events[i].t), max(a.events[i].t, b.events[i].t))
+        for i in range(paired)
+    ]
+    intervals += [(e.t, e.t) for e in a.events[paired:]] + [(e.t, e.t) for e in b.events[paired:]]
+    for lo, hi in intervals:
+        keep &= ~((t >= lo - event_guard) & (t <= hi + event_guard))
+
+    def largest(x_a, x_b, mask=None):
+        diff = np.abs(x_a[ia] - x_b[ib])
+        if mask is not None:
+            diff = diff[mask]
+        return float(diff.max()) if diff.size else 0.0
+
+    result = dict(
+        max_abs_dtheta=largest(a.theta, b.theta),
+        max_abs_domega=largest(a.omega, b.omega, keep),
+        max_abs_dalpha=largest(a.alpha, b.alpha, keep),
+        max_abs_dF_hip=largest(a.F_hip, b.F_hip, keep),
+        max_abs_dF_knee=largest(a.F_knee, b.F_knee, keep),
+    )
+    max_dt = max(dts, default=0.0)
+    if agree:
+        events = f"event sequences agree ({len(kinds_a)} events, max |dt| {max_dt:.3g} s)"
+    else:
+        first = next((i for i in range(paired) if kinds_a[i] != kinds_b[i]), paired)
+        got_a = kinds_a[first] if first < len(kinds_a) else "(none)"
+        got_b = kinds_b[first] if first < len(kinds_b) else "(none)"
+        events = (
+            f"event sequences differ: {len(kinds_a)} vs {len(kinds_b)} events, first "
+            f"difference at event {first} ({got_a} vs {got_b})"
+        )
+    message = (
+        f"{events}; max |dtheta| {result['max_abs_dtheta']:.3g} rad, max |dF_hip| "
+        f"{result['max_abs_dF_hip']:.3g} N, max |dF_knee| {result['max_abs_dF_knee']:.3g} N "
+        f"over {len(t)} common samples"
+    )
+    return TrajectoryComparison(
+        **result,
+        event_time_differences=dts,
+        max_event_dt=max_dt,
+        events_agree=agree,
+        message=message,
+        samples=len(t),
+        excluded_samples=int((~keep).sum()),
+    )

@@ -1,0 +1,63 @@
+"""Discrete contact logic: impact resets and the choice of the next mode.
+
+Impacts (positions continuous, velocities jump):
+
+* knee lock, foot off the wall: the model's plastic ``knee_lock_map`` (hip angular momentum
+  conserved);
+* knee lock while the foot rests on the wall: the two-contact impact (``wall_impact_free``
+  with restitution 0: the foot has no normal velocity);
+* wall impact: ``wall_impact_rigid`` when the wall's ``knee = "rigid"`` and the knee is
+  locked, else ``wall_impact_free`` (the knee stop, if closed, is a second one-sided
+  contact: tripping).  Zeno guard: a rebound slower than ``zeno_speed`` becomes plastic.
+
+Mode choice (DESIGN.md §3): among the *closed* contacts (gap 0 and no normal velocity),
+the active set is the solution of the acceleration-level complementarity problem: active
+contacts push (force >= 0), closed inactive ones do not penetrate (gap acceleration >= 0).
+With two contacts the four sets are enumerated.
+"""
+
+from __future__ import annotations
+
+import numpy as np
+
+from limbtwin.simulation._modes import MODES, Mode
+
+GAP_TOLERANCE = 1e-10
+"""A gap below this (rad for the knee, m for the wall) counts as closed."""
+RATE_TOLERANCE = 1e-9
+"""A normal velocity below this (rad/s, m/s) counts as zero."""
+
+
+def column(value) -> np.ndarray:
+    return np.asarray(value, dtype=float).ravel()
+
+
+def choose_mode(table: np.ndarray, knee_closed: bool, wall_closed: bool) -> Mode:
+    """The active set for the contact table of :func:`~._modes.form_functions`.
+
+    ``table[mode.index] = [f_knee, f_wall, acc_knee, acc_wall]``: contact forces and gap
+    accelerations in that mode.  A set is consistent when its forces are >= 0 and the gap
+    accelerations of the closed contacts it leaves inactive are >= 0.  When rounding makes
+    two sets consistent (a force exactly at zero), the larger set wins; when none is, the
+    least violated.
+    """
+    best, best_violation = None, np.inf
+    for mode in sorted(MODES, key=lambda m: -(int(m.knee) + int(m.wall))):
+        if (mode.knee and not knee_closed) or (mode.wall and not wall_closed):
+            continue
+        f_knee, f_wall, acc_knee, acc_wall = table[mode.index]
+        violations = [0.0]
+        if mode.knee:
+            violations.append(-f_knee)
+        elif knee_closed:
+            violations.append(-acc_knee)
+        if mode.wall:
+            violations.append(-f_wall)
+        elif wall_closed:
+            violations.append(-acc_wall)
+        violation = max(violations)
+        if violation <= 0:
+            return mode
+        if violation < best_violation:
+            best, best_violation = mode, violation
+    return best

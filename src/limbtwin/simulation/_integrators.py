@@ -1,0 +1,88 @@
+"""CasADi integrators of the smooth phases, built once per (form, mode, grid, tolerances).
+
+The integrators are leg independent: the leg's parameters, g and the wall distance enter
+as the parameter vector ``P``, and time is scaled so that one integrator serves every
+window length: the ODE is ``dx/ds = T f(x, P)`` on ``s in [0, 1]``, ``T`` (the window's
+duration in seconds) an extra parameter.
+
+* :func:`window` integrates a window and returns the states at ``s = 1/N, ..., 1`` with
+  the guard values there, and the guards with their rates at the start, in one call.
+* :func:`step` integrates to ``s = 1`` only and returns the state with its guards and
+  rates (used to reach an arbitrary time, e.g. while locating an event).
+
+CVODES with the Adams method (variable order up to 12, functional iteration) suits this
+small, smooth, non-stiff ODE at tight tolerances.
+"""
+
+from __future__ import annotations
+
+from functools import lru_cache
+
+import casadi as ca
+import numpy as np
+
+from limbtwin.simulation._modes import form_functions
+
+PLUGIN = "cvodes"
+PLUGIN_OPTIONS = {
+    "linear_multistep_method": "adams",
+    "nonlinear_solver_iteration": "functional",
+    "max_num_steps": 100000,
+    "disable_internal_warnings": True,
+}
+DESCRIPTION = "CasADi cvodes (Adams, functional iteration)"
+
+
+def _integrator(form: str, mode_index: int, samples: int, rtol: float, atol: float):
+    functions = form_functions(form)
+    mode = functions.modes[mode_index]
+    T = ca.SX.sym("T")
+    p = ca.vertcat(functions.P, T)
+    empty = ca.SX(0, 1)
+    dae = ca.Function(
+        "dae",
+        [ca.SX.sym("t"), functions.x, empty, p, empty],
+        [T * mode.ode, empty, empty, empty],
+        ca.dyn_in(),
+        ca.dyn_out(),
+        {"cse": True},
+    )
+    grid = (np.arange(1, samples + 1) / samples).tolist()
+    options = dict(PLUGIN_OPTIONS, reltol=float(rtol), abstol=float(atol))
+    name = f"{form}_{mode.mode.name.replace('+', '_')}_{samples}"
+    return ca.integrator(name, PLUGIN, dae, 0.0, grid, options), functions, mode
+
+
+@lru_cache(maxsize=128)
+def window(form: str, mode_index: int, samples: int, rtol: float, atol: float) -> ca.Function:
+    """(x0, P, T) -> (X 4 x samples, G 2 x samples guard values, G0 4 x 1 guards and rates
+    at x0)."""
+    F, functions, mode = _integrator(form, mode_index, samples, rtol, atol)
+    x0 = ca.MX.sym("x0", 4)
+    P = ca.MX.sym("P", functions.P.numel())
+    T = ca.MX.sym("T")
+    X = F(x0=x0, p=ca.vertcat(P, T))["xf"]
+    G = mapped(mode.guard_values, samples)(X, P)
+    G0 = mode.guards(x0, P)
+    return ca.Function(
+        f"window_{F.name()}", [x0, P, T], [X, G, G0], ["x0", "P", "T"], ["X", "G", "G0"]
+    )
+
+
+@lru_cache(maxsize=128)
+def step(form: str, mode_index: int, rtol: float, atol: float) -> ca.Function:
+    """(x0, P, T) -> (x 4 x 1 at time T, g 4 x 1 guards and rates there)."""
+    F, functions, mode = _integrator(form, mode_index, 1, rtol, atol)
+    x0 = ca.MX.sym("x0", 4)
+    P = ca.MX.sym("P", functions.P.numel())
+    T = ca.MX.sym("T")
+    x = F(x0=x0, p=ca.vertcat(P, T))["xf"]
+    return ca.Function(
+        f"step_{F.name()}", [x0, P, T], [x, mode.guards(x, P)], ["x0", "P", "T"], ["x", "g"]
+    )
+
+
+@lru_cache(maxsize=64)
+def mapped(function: ca.Function, block: int) -> ca.Function:
+    """``function(x, P)`` mapped over ``block`` columns of x, P shared (cached)."""
+    return function.map(f"{function.name()}_map{block}", "serial", block, [1], [])

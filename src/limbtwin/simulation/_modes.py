@@ -1,0 +1,264 @@
+"""Modes of the hybrid leg: active contact sets, their smooth dynamics, guards and outputs.
+
+Two one-sided contacts (DESIGN.md §3, §5):
+
+* ``knee``: the knee stop, gap ``theta2 >= 0``, gradient ``(0, 1)``;
+* ``wall``: the foot against the wall, gap ``gamma = lambda - x_f >= 0``, gradient
+  ``-J_x`` (the first row of the foot Jacobian, negated).
+
+A mode is the set of active contacts.  In a mode, ``M qdd + h = sum_i G_i^T f_i`` with
+``G_i qdd + Gdot_i v = 0`` for every active contact; ``f_i`` is the contact's generalised
+force (it may only push: ``f_i >= 0``).  With the knee active, ``theta2 = omega2 = 0`` hold
+exactly (the knee rows of the ODE are zero), so a locked knee never drifts.
+
+Every Function here takes the state ``x = [theta1, theta2, omega1, omega2]`` and the
+parameter vector ``P = [form parameters..., g, wall distance]``; they are built once per
+dynamics form from the :class:`~limbtwin.model.DynamicsModel` and cached.
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+from functools import cache
+
+import casadi as ca
+
+from limbtwin.model import DynamicsModel
+from limbtwin.model import model as dynamics_model
+
+
+@dataclass(frozen=True, slots=True)
+class Mode:
+    """An active contact set."""
+
+    knee: bool
+    wall: bool
+
+    @property
+    def name(self) -> str:
+        return MODE_NAMES[(self.knee, self.wall)]
+
+    @property
+    def index(self) -> int:
+        return 2 * int(self.wall) + int(self.knee)
+
+    def __str__(self) -> str:  # pragma: no cover - debugging aid
+        return self.name
+
+
+MODE_NAMES = {
+    (False, False): "free",
+    (True, False): "locked",
+    (False, True): "wall",
+    (True, True): "locked+wall",
+}
+"""Mode names as written in trajectories: ``free`` = {}, ``locked`` = {knee}, ``wall`` =
+{wall} (the foot slides on the wall, knee free), ``locked+wall`` = {knee, wall}."""
+
+FREE, LOCKED, WALL, LOCKED_WALL = (
+    Mode(False, False),
+    Mode(True, False),
+    Mode(False, True),
+    Mode(True, True),
+)
+MODES: tuple[Mode, ...] = (FREE, LOCKED, WALL, LOCKED_WALL)  # ordered by Mode.index
+
+# Rows of the per-sample output matrix (see ModeFunctions.outputs).
+OUTPUT_ROWS = (
+    "alpha1",
+    "alpha2",
+    "hip_fx",
+    "hip_fy",
+    "knee_fx",
+    "knee_fy",
+    "hip_fr",
+    "hip_ft",
+    "knee_fr",
+    "knee_ft",
+    "energy",
+    "f_knee",
+    "f_wall",
+)
+
+
+@dataclass(frozen=True)
+class ModeFunctions:
+    """CasADi objects of one mode.
+
+    ode: SX expression of dx/dt in the symbols ``x``, ``P`` (for the integrators).
+    guards(x, P) -> (4x1): ``[g_knee, g_wall, dg_knee/dt, dg_wall/dt]``.  For an inactive
+        contact the guard is its gap (an impact when it reaches 0 while closing); for an
+        active one, its contact force (a release when it reaches 0).
+    guard_values(x, P) -> (2x1): the first two rows of ``guards``.
+    flow(x, P) -> (8x1): ``[dx/dt; guards]`` (for the dense output between samples).
+    outputs(x, P) -> (13x1): the rows of :data:`OUTPUT_ROWS`.
+    """
+
+    mode: Mode
+    ode: ca.SX
+    guards: ca.Function
+    guard_values: ca.Function
+    flow: ca.Function
+    outputs: ca.Function
+
+
+@dataclass(frozen=True)
+class FormFunctions:
+    """Everything the simulator needs for one dynamics form."""
+
+    form: str
+    parameter_count: int
+    x: ca.SX
+    P: ca.SX
+    modes: tuple[ModeFunctions, ...]
+    contact_state: ca.Function
+    """(x, P) -> 20: ``[gap_knee, gap_wall, rate_knee, rate_wall]`` (gaps and their rates)
+    then, per mode (``Mode.index`` order), ``[f_knee, f_wall, acc_knee, acc_wall]``: the
+    contact forces and gap accelerations that mode would have."""
+    knee_lock: ca.Function
+    """(x, P) -> (v+, P_knee, P_wall): plastic knee lock at theta2 = 0, foot free."""
+    knee_lock_on_wall: ca.Function
+    """(x, P) -> (v+, P_knee, P_wall): plastic knee lock while the foot rests on the wall."""
+    wall_impact_free: ca.Function
+    """(x, P, eps) -> (q, v+, P_knee, P_wall, separation): the foot put exactly on the wall
+    (theta1 moved by the gap), then the free-knee impact; separation = gap rate after."""
+    wall_impact_rigid: ca.Function
+    """As ``wall_impact_free`` with the knee held straight (locked knee only)."""
+    wall_projection: ca.Function
+    """(x, P) -> x on gamma = 0, G_wall v = 0 (knee free), in the metric of M."""
+
+
+def _contact_terms(model: DynamicsModel, x, p, g):
+    q, v = x[:2], x[2:]
+    M = model.mass_matrix(q, p)
+    h = model.bias(q, v, p, g)
+    J = model.foot_jacobian(q, p)
+    Jdot_v = model.foot_bias_acceleration(q, v, p)
+    G_wall = -J[0, :]  # gap gamma = lambda - x_f
+    c_wall = -Jdot_v[0]  # d/dt(G_wall) v
+    return M, h, G_wall, c_wall
+
+
+def _mode_dynamics(mode: Mode, M, h, G_wall, c_wall):
+    """(qdd, f_knee, f_wall) of a mode as SX; zero force for an inactive contact."""
+    zero = ca.SX(0)
+    det = M[0, 0] * M[1, 1] - M[0, 1] * M[1, 0]
+    M_inv = ca.blockcat([[M[1, 1], -M[0, 1]], [-M[1, 0], M[0, 0]]]) / det
+    if mode == FREE:
+        return ca.mtimes(M_inv, -h), zero, zero
+    if mode == LOCKED:
+        qdd1 = -h[0] / M[0, 0]
+        return ca.vertcat(qdd1, zero), M[1, 0] * qdd1 + h[1], zero
+    if mode == WALL:
+        a0 = ca.mtimes(M_inv, -h)
+        w = ca.mtimes(M_inv, G_wall.T)
+        f_wall = -(ca.mtimes(G_wall, a0) + c_wall) / ca.mtimes(G_wall, w)
+        return a0 + w * f_wall, zero, f_wall
+    # LOCKED_WALL: theta2 = 0 and the foot on the wall: no freedom left.
+    qdd1 = -c_wall / G_wall[0]
+    f_wall = (M[0, 0] * qdd1 + h[0]) / G_wall[0]
+    f_knee = M[1, 0] * qdd1 + h[1] - G_wall[1] * f_wall
+    return ca.vertcat(qdd1, zero), f_knee, f_wall
+
+
+@cache
+def form_functions(form: str) -> FormFunctions:
+    """Build (once per dynamics form, ``"physical"`` or ``"coefficient"``) the mode functions."""
+    model = dynamics_model(form)
+    n = len(model.parameter_names)
+    x = ca.SX.sym("x", 4)
+    P = ca.SX.sym("P", n + 2)
+    p, g, distance = P[:n], P[n], P[n + 1]
+    q, v = x[:2], x[2:]
+    M, h, G_wall, c_wall = _contact_terms(model, x, p, g)
+    gap_wall = distance - model.foot_position(q, p)[0]
+    rate_wall = ca.mtimes(G_wall, v)
+    u1, t1, u2, t2 = model.link_frames(q)
+    opts = {"cse": True}
+
+    modes = []
+    table_rows = []
+    knee_coordinates = ca.vertcat(x[1], x[3])
+    for mode in MODES:
+        qdd, f_knee, f_wall = _mode_dynamics(mode, M, h, G_wall, c_wall)
+        if mode.knee:
+            ode = ca.vertcat(v[0], 0, qdd[0], 0)
+        else:
+            ode = ca.vertcat(v, qdd)
+        g_knee = f_knee if mode.knee else x[1]
+        g_wall = f_wall if mode.wall else gap_wall
+        guard_values = ca.vertcat(g_knee, g_wall)
+        guard_rates = ca.jtimes(guard_values, x, ode)
+        force_on_foot = ca.vertcat(-f_wall, 0)
+        F_hip, F_knee = model.joint_forces(q, v, qdd, p, g, force_on_foot)
+        F_hip_local = ca.vertcat(ca.dot(F_hip, u1), ca.dot(F_hip, t1))
+        F_knee_local = ca.vertcat(ca.dot(F_knee, u2), ca.dot(F_knee, t2))
+        energy = model.energy(q, v, p, g)
+        outputs = ca.vertcat(qdd, F_hip, F_knee, F_hip_local, F_knee_local, energy, f_knee, f_wall)
+        guards = ca.vertcat(guard_values, guard_rates)
+        if mode.knee:  # theta2 = omega2 = 0 hold exactly in the mode: fold them in
+            zeros = ca.DM.zeros(2)
+            ode, guards, outputs = (
+                ca.substitute(e, knee_coordinates, zeros) for e in (ode, guards, outputs)
+            )
+        modes.append(
+            ModeFunctions(
+                mode=mode,
+                ode=ode,
+                guards=ca.Function(f"guards_{mode.index}", [x, P], [guards], opts),
+                guard_values=ca.Function(f"guard_values_{mode.index}", [x, P], [guards[:2]], opts),
+                flow=ca.Function(f"flow_{mode.index}", [x, P], [ca.vertcat(ode, guards)], opts),
+                outputs=ca.Function(f"outputs_{mode.index}", [x, P], [outputs], opts),
+            )
+        )
+        acc_knee = qdd[1]
+        acc_wall = ca.mtimes(G_wall, qdd) + c_wall
+        table_rows.append(ca.horzcat(f_knee, f_wall, acc_knee, acc_wall))
+
+    rates = ca.vertcat(x[1], gap_wall, x[3], rate_wall)
+    contact_state = ca.Function(
+        "contact_state", [x, P], [ca.vertcat(rates, *[ca.vec(r.T) for r in table_rows])], opts
+    )
+
+    # Impacts: positions fixed, velocities jump (the model's impact maps).
+    q_stop = ca.vertcat(q[0], 0)
+    v_lock = model.knee_lock_map(q_stop, v, p)
+    M_stop = model.mass_matrix(q_stop, p)
+    P_lock = ca.mtimes(M_stop, v_lock - v)[1]
+    knee_lock = ca.Function("knee_lock", [x, P], [v_lock, P_lock, 0], opts)
+    v_wl, P_wall_wl, P_knee_wl = model.wall_impact_free(q_stop, v, p, 0)
+    knee_lock_on_wall = ca.Function("knee_lock_on_wall", [x, P], [v_wl, P_knee_wl, P_wall_wl], opts)
+    eps = ca.SX.sym("eps")
+    J = model.foot_jacobian(q, p)
+    q_wall = ca.vertcat(q[0] + gap_wall / J[0, 0], q[1])
+    J_wall = model.foot_jacobian(q_wall, p)
+    impacts = {}
+    for kind in ("free", "rigid"):
+        impact = model.wall_impact_free if kind == "free" else model.wall_impact_rigid
+        v_plus, P_wall, P_knee = impact(q_wall, v, p, eps)
+        separation = -ca.mtimes(J_wall[0, :], v_plus)
+        impacts[kind] = ca.Function(
+            f"wall_impact_{kind}", [x, P, eps], [q_wall, v_plus, P_knee, P_wall, separation], opts
+        )
+
+    # Projection onto the wall manifold (knee free), in the metric of M: one Newton step on
+    # the position (gamma = 0), then the velocity (G v = 0).
+    w = ca.solve(M, G_wall.T)
+    q_new = q - w * gap_wall / ca.mtimes(G_wall, w)
+    M2, _, G2, _ = _contact_terms(model, ca.vertcat(q_new, v), p, g)
+    w2 = ca.solve(M2, G2.T)
+    v_new = v - w2 * ca.mtimes(G2, v) / ca.mtimes(G2, w2)
+    wall_projection = ca.Function("wall_projection", [x, P], [ca.vertcat(q_new, v_new)], opts)
+    return FormFunctions(
+        form=model.form,
+        parameter_count=n,
+        x=x,
+        P=P,
+        modes=tuple(modes),
+        contact_state=contact_state,
+        knee_lock=knee_lock,
+        knee_lock_on_wall=knee_lock_on_wall,
+        wall_impact_free=impacts["free"],
+        wall_impact_rigid=impacts["rigid"],
+        wall_projection=wall_projection,
+    )

@@ -1,0 +1,225 @@
+"""The result of a hybrid simulation: time series, event log, status, and their writers.
+
+Samples are taken on the scenario's output grid (``t = i * output_step``) plus two samples
+at every event, one just before (old mode, pre-impact velocities) and one just after (new
+mode, post-impact velocities), at the same time.  ``t`` is therefore non-decreasing, with
+event times repeated, and plots show the jumps.  ``on_grid`` marks the regular samples.
+
+Units: s, rad, rad/s, rad/s^2, N, J.  Forces: ``F_hip`` is the force of the support on the
+thigh, ``F_knee`` the force of the thigh on the shank, in world axes (x forward, y up) and
+in their link's own frame, (radial along the link away from its proximal joint,
+tangential in the direction of increasing absolute link angle): thigh frame for the hip,
+shank frame for the knee.
+"""
+
+from __future__ import annotations
+
+import io
+import json
+import math
+from collections import Counter
+from dataclasses import dataclass, field
+from pathlib import Path
+
+import numpy as np
+
+from limbtwin._toml import atomic_write_text
+from limbtwin.leg import Leg
+from limbtwin.scenario import Scenario
+
+# -- status values -------------------------------------------------------------------------
+SUCCESS = "success"
+"""The whole duration was simulated."""
+ZENO = "zeno"
+"""The whole duration was simulated; the Zeno guard turned at least one rebound slower
+than ``zeno_speed`` into a plastic impact (the foot then rests or slides on the wall)."""
+EVENT_LIMIT = "event_limit"
+"""Stopped early: the event count reached ``max_events``."""
+FAILED = "failed"
+"""Stopped early: the integrator or the event logic failed (see ``message``)."""
+STATUSES: tuple[str, ...] = (SUCCESS, ZENO, EVENT_LIMIT, FAILED)
+
+EVENT_KINDS: tuple[str, ...] = ("knee_lock", "knee_unlock", "wall_impact", "wall_release")
+
+CSV_COLUMNS: tuple[str, ...] = (
+    "t",
+    "theta1",
+    "theta2",
+    "omega1",
+    "omega2",
+    "alpha1",
+    "alpha2",
+    "hip_fx",
+    "hip_fy",
+    "knee_fx",
+    "knee_fy",
+    "hip_fr",
+    "hip_ft",
+    "knee_fr",
+    "knee_ft",
+    "energy",
+    "mode",
+)
+
+
+@dataclass(frozen=True)
+class Event:
+    """One discrete event.
+
+    ``kind``: ``knee_lock`` (the knee reaches its stop while closing: plastic lock),
+    ``knee_unlock`` (the stop releases the knee), ``wall_impact`` (the foot reaches the
+    wall while closing), ``wall_release`` (the foot leaves the wall without an impulse).
+    ``state_before`` / ``state_after``: ``[theta1, theta2, omega1, omega2]``.
+    ``impulse``: generalised impulses of the event by contact, ``{"knee": N m s on the knee
+    coordinate, "wall": N s on the foot, pushing it back}`` (zero for releases).
+    ``detail``: a short note (e.g. the Zeno guard).
+    """
+
+    t: float
+    kind: str
+    state_before: np.ndarray
+    state_after: np.ndarray
+    impulse: dict[str, float]
+    mode_before: str = ""
+    mode_after: str = ""
+    detail: str = ""
+
+    def to_dict(self) -> dict:
+        return {
+            "t": self.t,
+            "kind": self.kind,
+            "mode_before": self.mode_before,
+            "mode_after": self.mode_after,
+            "state_before": [float(v) for v in self.state_before],
+            "state_after": [float(v) for v in self.state_after],
+            "impulse": {k: float(v) for k, v in self.impulse.items()},
+            "detail": self.detail,
+        }
+
+
+def _readonly(array) -> np.ndarray:
+    result = np.array(array)
+    result.setflags(write=False)
+    return result
+
+
+@dataclass(frozen=True, eq=False)
+class Trajectory:
+    """Time series of one simulation, its event log and how it ended.
+
+    Arrays (``n`` samples): ``t (n,)``, ``theta, omega, alpha (n, 2)`` (hip, knee),
+    ``F_hip, F_knee (n, 2)`` world (x, y), ``F_hip_local, F_knee_local (n, 2)`` (radial,
+    tangential), ``energy (n,)`` (potential zero at hip height), ``mode (n,)`` strings
+    (``free``, ``locked``, ``wall``, ``locked+wall``), ``on_grid (n,)`` bools.
+    """
+
+    t: np.ndarray
+    theta: np.ndarray
+    omega: np.ndarray
+    alpha: np.ndarray
+    F_hip: np.ndarray
+    F_knee: np.ndarray
+    F_hip_local: np.ndarray
+    F_knee_local: np.ndarray
+    energy: np.ndarray
+    mode: np.ndarray
+    on_grid: np.ndarray
+    events: list[Event]
+    status: str
+    message: str
+    leg: Leg
+    scenario: Scenario
+    stats: dict = field(default_factory=dict)
+
+    def __post_init__(self) -> None:
+        for name in (
+            "t",
+            "theta",
+            "omega",
+            "alpha",
+            "F_hip",
+            "F_knee",
+            "F_hip_local",
+            "F_knee_local",
+            "energy",
+            "mode",
+            "on_grid",
+        ):
+            object.__setattr__(self, name, _readonly(getattr(self, name)))
+        if self.status not in STATUSES:
+            raise ValueError(f"unknown status {self.status!r}; use one of {STATUSES}")
+
+    @property
+    def success(self) -> bool:
+        """True when the whole duration was simulated (status ``success`` or ``zeno``)."""
+        return self.status in (SUCCESS, ZENO)
+
+    @property
+    def state(self) -> np.ndarray:
+        """``(n, 4)``: theta1, theta2, omega1, omega2."""
+        return np.hstack([self.theta, self.omega])
+
+    def __len__(self) -> int:
+        return len(self.t)
+
+    def event_times(self, kind: str | None = None) -> np.ndarray:
+        return np.array([e.t for e in self.events if kind is None or e.kind == kind])
+
+    # -- summaries and files ---------------------------------------------------------------
+    def summary(self) -> dict:
+        """A JSON-ready overview: status, counts, energy, extremes, the inputs, statistics."""
+        energy = self.energy
+        rises = np.diff(energy) if len(energy) > 1 else np.zeros(1)
+        return {
+            "status": self.status,
+            "success": self.success,
+            "message": self.message,
+            "t_end": float(self.t[-1]) if len(self.t) else 0.0,
+            "samples": len(self.t),
+            "events": len(self.events),
+            "event_counts": dict(Counter(e.kind for e in self.events)),
+            "event_times": [e.t for e in self.events],
+            "energy_initial": float(energy[0]) if len(energy) else math.nan,
+            "energy_final": float(energy[-1]) if len(energy) else math.nan,
+            "energy_max_rise": float(max(0.0, rises.max())),
+            "theta1_range": [float(self.theta[:, 0].min()), float(self.theta[:, 0].max())],
+            "theta2_max": float(self.theta[:, 1].max()),
+            "hip_force_max": float(np.linalg.norm(self.F_hip, axis=1).max()),
+            "knee_force_max": float(np.linalg.norm(self.F_knee, axis=1).max()),
+            "modes": sorted(set(self.mode.tolist())),
+            "leg": self.leg.to_dict(),
+            "scenario": self.scenario.to_dict(),
+            "stats": dict(self.stats),
+        }
+
+    def csv_text(self) -> str:
+        columns = np.column_stack(
+            [
+                self.t,
+                self.theta,
+                self.omega,
+                self.alpha,
+                self.F_hip,
+                self.F_knee,
+                self.F_hip_local,
+                self.F_knee_local,
+                self.energy,
+            ]
+        )
+        out = io.StringIO()
+        out.write(",".join(CSV_COLUMNS) + "\n")
+        for row, mode in zip(columns, self.mode, strict=True):
+            out.write(",".join(f"{v:.17g}" for v in row.tolist()))
+            out.write(f",{mode}\n")
+        return out.getvalue()
+
+    def to_csv(self, path: str | Path) -> None:
+        """Write the samples with the header :data:`CSV_COLUMNS` (SI units, radians)."""
+        atomic_write_text(path, self.csv_text())
+
+    def events_to_json(self, path: str | Path) -> None:
+        """Write the event log: a JSON list of objects (t, kind, modes, states, impulse)."""
+        atomic_write_text(path, json.dumps([e.to_dict() for e in self.events], indent=2) + "\n")
+
+    def summary_to_json(self, path: str | Path) -> None:
+        atomic_write_text(path, json.dumps(self.summary(), indent=2) + "\n")
