@@ -252,4 +252,3 @@ def test_lightest_with_binding_bounds_is_not_beaten_by_brute_force():
     assert best >= grid.min() * (1 - 0.01)
     assert best > k_cs * (1 + 1e-4)  # the bounds really cost mass here
     assert {"l1a=high", "m1b=high"} <= set(run.best.active_bounds)
-

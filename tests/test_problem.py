@@ -115,6 +115,7 @@ def test_fixed_parameters_leave_the_free_set():
             "bounds.l1a",
             "exceed",
         ),
+        (lambda d: d.update(fixed={"l2a": 0.2, "l2b": 0.4, "l2": 0.5}), "bounds.l2a", "exceed"),
     ],
 )  # fmt: skip
 def test_bad_documents_name_the_key(mutate, key, words):

@@ -184,12 +184,14 @@ class DesignProblem:
             raise FileFormatError("scenario.gravity", f"must be a number > 0, got {self.gravity!r}")
         set_(self, "gravity", float(self.gravity))
         for link, a, b in (("l1", "l1a", "l1b"), ("l2", "l2a", "l2b")):
-            lows = self.bounds[a][0] + self.bounds[b][0]
-            if lows > self.bounds[link][1]:
+            low = {n: self.fixed.get(n, self.bounds[n][0]) for n in (a, b)}
+            high = self.fixed.get(link, self.bounds[link][1])
+            lows = low[a] + low[b]
+            if lows > high * (1 + 1e-12):
                 raise FileFormatError(
                     f"bounds.{a}",
-                    f"lower bounds {a} + {b} = {lows:g} exceed the largest {link} = "
-                    f"{self.bounds[link][1]:g}: no mass placement fits on the link",
+                    f"lowest {a} + {b} = {lows:g} exceeds the largest {link} = {high:g} "
+                    "(bounds and fixed values): no mass placement fits on the link",
                 )
 
     # -- derived -------------------------------------------------------------------------

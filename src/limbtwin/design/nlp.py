@@ -137,18 +137,13 @@ class _Symbols:
         sign = 1.0 if objective.sense == "min" else -1.0
         self.f = sign * objective.expression(self.params) / self.objective_scale
 
-        # Least violation of the coefficient and objective-bound rows (placements stay hard).
-        soft = []
-        for row, (kind, _) in zip(self.rows, self.kinds, strict=True):
-            if kind == "coefficient":
-                soft.append(row)
-        self.soft_coefficient_rows = soft
-        self.objective_bound_rows = [
-            row for row, (kind, _) in zip(self.rows, self.kinds, strict=True) if kind == "objective"
-        ]
-        self.placement_rows = [
-            row for row, (kind, _) in zip(self.rows, self.kinds, strict=True) if kind == "placement"
-        ]
+        # Split by kind for the least-violation problem (placements stay hard there).
+        def of_kind(wanted):
+            return [r for r, (kind, _) in zip(self.rows, self.kinds, strict=True) if kind == wanted]
+
+        self.soft_coefficient_rows = of_kind("coefficient")
+        self.objective_bound_rows = of_kind("objective")
+        self.placement_rows = of_kind("placement")
 
 
 @cache
