@@ -453,6 +453,8 @@ class _Simulation:
         wall_closed = wall_near and abs(rate_w) <= RATE_TOLERANCE
         new_mode = choose_mode(state[4:].reshape(4, 4), knee_closed, wall_closed)
         x = self._project(x, new_mode)
+        if pending:  # the last impact's result, put exactly on the new mode's constraints
+            pending[-1]["after"] = x
         closed = {KNEE: knee_closed, WALL: wall_closed}
         for gid, active in ((KNEE, new_mode.knee), (WALL, new_mode.wall)):
             # A release: a contact that held, or that an impact left closed (no rebound),
@@ -512,12 +514,12 @@ class _Simulation:
         q, v_plus, P_knee, P_wall, separation = (r.ravel().copy() for r in call(x, self.P, eps))
         detail = ""
         if eps > 0 and separation[0] < self.zeno_speed:
-            q, v_plus, P_knee, P_wall, separation = (r.ravel().copy() for r in call(x, self.P, 0.0))
             self.zeno_count += 1
             detail = (
                 f"Zeno guard: rebound {separation[0]:.3g} m/s slower than zeno_speed "
                 f"{self.zeno_speed:g} m/s, made plastic"
             )
+            q, v_plus, P_knee, P_wall, _ = (r.ravel().copy() for r in call(x, self.P, 0.0))
         if at_stop and (kind == "rigid" or abs(v_plus[1]) <= RATE_TOLERANCE):
             v_plus[1] = 0.0
         after = np.concatenate([q, v_plus])

@@ -1,0 +1,114 @@
+"""``limbtwin simulate`` and ``limbtwin compare``, and the trajectory plot."""
+
+import json
+
+import numpy as np
+import pytest
+from leg_factory import SYS_H, twin
+from matplotlib.figure import Figure
+
+from limbtwin import Scenario, simulate
+from limbtwin.cli import main
+from limbtwin.plotting.trajectory import plot_trajectories
+
+SHORT = "[scenario]\ntheta1_deg = -30.0\nduration = 0.8\n[scenario.wall]\ndistance = 0.44\n"
+
+
+@pytest.fixture
+def files(tmp_path):
+    leg = tmp_path / "leg.toml"
+    SYS_H.to_toml(leg, name="Sys H")
+    scenario = tmp_path / "scenario.toml"
+    scenario.write_text(SHORT)
+    return leg, scenario
+
+
+def test_simulate_writes_the_four_files(files, tmp_path, capsys):
+    leg, scenario = files
+    out = tmp_path / "out"
+    assert main(["simulate", str(leg), str(scenario), "--out", str(out)]) == 0
+    assert sorted(p.name for p in out.iterdir()) == [
+        "events.json", "summary.json", "trajectory.csv", "trajectory.png",
+    ]  # fmt: skip
+    header = (out / "trajectory.csv").read_text().splitlines()[0]
+    assert header.startswith("t,theta1,theta2,omega1,omega2,alpha1,alpha2,hip_fx")
+    events = json.loads((out / "events.json").read_text())
+    assert {"knee_lock", "wall_impact"} <= {e["kind"] for e in events}
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "success"
+    assert (out / "trajectory.png").read_bytes()[:8] == b"\x89PNG\r\n\x1a\n"
+    assert "success" in capsys.readouterr().out
+
+
+def test_a_problem_file_stands_for_leg_and_scenario(tmp_path):
+    out = tmp_path / "out"
+    assert main(["simulate", "problems/sys_h_lightest.toml", "--out", str(out)]) == 0
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["leg"] == SYS_H.to_dict()
+    assert summary["scenario"]["wall"]["distance"] == pytest.approx(0.44)
+
+
+@pytest.mark.parametrize(
+    ("args", "fragment"),
+    [
+        (["problems/sys_h.toml"], "no [scenario] table"),
+        (["problems/sys_h.toml", "missing.toml"], "no such file"),
+        (["problems/sys_h.toml", "problems/swing.toml", "--rtol", "0"], "--rtol"),
+    ],
+)
+def test_bad_input_exits_2_with_one_line(tmp_path, capsys, args, fragment):
+    assert main(["simulate", *args, "--out", str(tmp_path / "out")]) == 2
+    err = capsys.readouterr().err
+    assert fragment in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_foot_inside_the_wall_exits_2_with_one_line(files, tmp_path, capsys):
+    leg, scenario = files
+    scenario.write_text(
+        "[scenario]\ntheta1_deg = 40.0\nduration = 1.0\n[scenario.wall]\ndistance = 0.3\n"
+    )
+    assert main(["simulate", str(leg), str(scenario), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err
+    assert "inside the wall" in err and len(err.strip().splitlines()) == 1
+
+
+def test_a_bad_scenario_key_exits_2_naming_it(files, tmp_path, capsys):
+    leg, scenario = files
+    scenario.write_text(
+        "[scenario]\ntheta1_deg = 40.0\nduration = 1.0\n[scenario.wall]\ndistance = 0.9\nrestitution = 2\n"
+    )
+    assert main(["simulate", str(leg), str(scenario), "--out", str(tmp_path / "o")]) == 2
+    assert "scenario.wall.restitution" in capsys.readouterr().err
+
+
+def test_compare_reports_equivalent_legs(files, tmp_path, capsys):
+    leg, scenario = files
+    other = tmp_path / "twin.toml"
+    twin(SYS_H, thigh_inner=0.1, shank_inner=0.05).to_toml(other)
+    assert main(["compare", str(leg), str(other), str(scenario), "--json"]) == 0
+    result = json.loads(capsys.readouterr().out)
+    assert result["events_agree"] and result["max_abs_dtheta"] <= 1e-8
+    assert result["max_abs_dF_knee"] <= 1e-8 and result["status"] == {
+        "a": "success",
+        "b": "success",
+    }
+    assert main(["compare", str(leg), str(other), str(scenario)]) == 0
+    assert "events agree" in capsys.readouterr().out
+
+
+def test_plot_overlays_several_legs():
+    scenario = Scenario.default_swing(SYS_H, duration=1.0)
+    a = simulate(SYS_H, scenario)
+    b = simulate(
+        twin(SYS_H, thigh_inner=0.1, shank_inner=0.05, shank_mass=3.0, thigh_mass=8.5), scenario
+    )
+    fig = plot_trajectories([a, b], labels=["Sys H", "kinematic twin"])
+    assert isinstance(fig, Figure) and len(fig.axes) == 4
+    angle_axes = fig.axes[0]
+    assert len(angle_axes.lines) >= 4  # two components per leg, plus event lines
+    np.testing.assert_allclose(angle_axes.lines[0].get_ydata(), np.degrees(a.theta[:, 0]))
+    assert isinstance(plot_trajectories(a), Figure)
+    with pytest.raises(ValueError):
+        plot_trajectories([a, b], labels=["only one"])
+    with pytest.raises(ValueError):
+        plot_trajectories([])
