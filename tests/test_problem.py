@@ -5,6 +5,7 @@ from __future__ import annotations
 import copy
 import dataclasses
 import math
+import pickle
 from pathlib import Path
 
 import pytest
@@ -158,6 +159,9 @@ def test_problem_is_immutable_and_with_changes_validates():
         problem.objective = "max_distal_mass"  # type: ignore[misc]
     with pytest.raises(TypeError):
         problem.bounds["m1a"] = (0.0, 1.0)  # type: ignore[index]
+    with pytest.raises(TypeError):
+        problem.fixed.update(m1a=1.0)  # type: ignore[attr-defined]
+    assert pickle.loads(pickle.dumps(problem)) == problem  # e.g. for process pools
     changed = problem.with_changes(objective="max_distal_mass", bounds={"m2b": (0.5, 2.0)})
     assert changed.objective == "max_distal_mass"
     assert changed.bounds["m2b"] == (0.5, 2.0)

@@ -28,7 +28,6 @@ import math
 from collections.abc import Mapping
 from dataclasses import dataclass, field, fields, replace
 from pathlib import Path
-from types import MappingProxyType
 
 from limbtwin._toml import FileFormatError, read_toml
 from limbtwin.coefficients import validate_names
@@ -43,6 +42,19 @@ _TOP_LEVEL_KEYS = (
     "name", "description", "reference", "match", "bounds", "fixed", "objective", "solver",
     "scenario",
 )  # fmt: skip
+
+
+class FrozenDict(dict):
+    """A read-only dict (picklable, JSON-serialisable, unlike ``MappingProxyType``)."""
+
+    def _readonly(self, *args, **kwargs):
+        raise TypeError("a DesignProblem is immutable: use with_changes(...)")
+
+    __setitem__ = __delitem__ = clear = pop = popitem = setdefault = update = _readonly
+    __ior__ = _readonly
+
+    def __reduce__(self):
+        return (FrozenDict, (dict(self),))
 
 
 def default_bounds(reference: Leg) -> dict[str, tuple[float, float]]:
@@ -165,8 +177,8 @@ class DesignProblem:
                     f"widen bounds.{name} or change the value",
                 )
             fixed[name] = value
-        set_(self, "bounds", MappingProxyType({n: bounds[n] for n in PARAMETER_NAMES}))
-        set_(self, "fixed", MappingProxyType({n: fixed[n] for n in PARAMETER_NAMES if n in fixed}))
+        set_(self, "bounds", FrozenDict({n: bounds[n] for n in PARAMETER_NAMES}))
+        set_(self, "fixed", FrozenDict({n: fixed[n] for n in PARAMETER_NAMES if n in fixed}))
         if self.objective not in OBJECTIVES:
             raise FileFormatError(
                 "objective.kind",
