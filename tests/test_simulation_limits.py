@@ -2,6 +2,7 @@
 
 import json
 import math
+from dataclasses import replace
 from functools import cache
 
 import numpy as np
@@ -9,7 +10,7 @@ import pytest
 from leg_factory import SYS_H, random_leg, twin
 from scipy_reference import coefficients
 
-from limbtwin import Scenario, Wall, compare, simulate
+from limbtwin import Leg, Scenario, Wall, compare, simulate
 from limbtwin.trajectory import CSV_COLUMNS, EVENT_KINDS, EVENT_LIMIT, SUCCESS, ZENO
 
 SWING = Scenario.default_swing(SYS_H)
@@ -156,3 +157,44 @@ def test_trajectory_arrays_are_read_only():
     tr = swing(SYS_H)
     with pytest.raises(ValueError):
         tr.theta[0, 0] = 1.0
+
+
+def test_the_output_step_does_not_change_the_events_or_the_motion():
+    base = swing(SYS_H)
+    for step in (0.01, 0.0037, 1e-4):
+        other = simulate(SYS_H, replace(SWING, output_step=step))
+        assert [e.kind for e in other.events] == [e.kind for e in base.events]
+        assert max(abs(a.t - b.t) for a, b in zip(other.events, base.events, strict=True)) <= 1e-9
+        c = compare(base, other)
+        assert c.samples >= 2 and c.max_abs_dtheta <= 1e-8
+
+
+def test_without_gravity_the_hip_momentum_is_conserved_and_the_straight_knee_stays():
+    scenario = Scenario(theta1=0.2, theta2=0.3, omega1=1.0, omega2=-2.0, duration=2.0, gravity=0.0)
+    tr = simulate(SYS_H, scenario)
+    c = coefficients(SYS_H)
+    cos2 = np.cos(tr.theta[:, 1])
+    momentum = (c["f"] + c["a"] + 2 * c["b"] * cos2) * tr.omega[:, 0] - (
+        c["a"] + c["b"] * cos2
+    ) * tr.omega[:, 1]
+    np.testing.assert_allclose(momentum, momentum[0], rtol=1e-9)  # no torque about the hip
+    # once locked, the straight knee carries no load (the centrifugal pull is along the
+    # leg): one lock, no chatter of lock and unlock at rounding level
+    assert [e.kind for e in tr.events] == ["knee_lock"]
+    assert set(tr.mode[tr.t > tr.events[0].t].tolist()) == {"locked"}
+
+
+def test_contacts_closing_at_the_start_impact_at_once():
+    knee = simulate(SYS_H, Scenario(theta1=0.2, theta2=0.0, omega1=1.0, omega2=-2.0, duration=0.2))
+    assert knee.events[0].kind == "knee_lock" and knee.events[0].t == 0.0
+    wall = Scenario(theta1=math.asin(0.4), theta2=0.0, omega1=1.0, omega2=0.0, duration=0.2,
+                    wall=Wall(0.44))  # fmt: skip
+    first = simulate(SYS_H, wall).events[0]
+    assert first.kind == "wall_impact" and first.t == 0.0 and first.impulse["wall"] > 0
+
+
+def test_a_leg_with_a_singular_mass_matrix_is_refused():
+    massless_thigh = Leg(m1a=0, l1a=0.2, m1b=0, l1b=0.2, l1=0.6, m2a=0, l2a=0.1, m2b=1.5,
+                         l2b=0.2, l2=0.5)  # fmt: skip
+    with pytest.raises(ValueError, match="singular"):
+        simulate(massless_thigh, Scenario.default_swing(massless_thigh))

@@ -32,13 +32,21 @@ def column(value) -> np.ndarray:
     return np.asarray(value, dtype=float).ravel()
 
 
-def choose_mode(table: np.ndarray, knee_closed: bool, wall_closed: bool) -> Mode:
+def choose_mode(
+    table: np.ndarray,
+    knee_closed: bool,
+    wall_closed: bool,
+    force_tolerance: float = 0.0,
+    force_rate=None,
+) -> Mode:
     """The active set for the contact table of :func:`~._modes.form_functions`.
 
     ``table[mode.index] = [f_knee, f_wall, acc_knee, acc_wall]``: contact forces and gap
     accelerations in that mode.  A set is consistent when its forces are >= 0 and the gap
-    accelerations of the closed contacts it leaves inactive are >= 0.  When rounding makes
-    two sets consistent (a force exactly at zero), the larger set wins; when none is, the
+    accelerations of the closed contacts it leaves inactive are >= 0.  A force within
+    ``force_tolerance`` of zero is decided by its rate, ``force_rate(mode, contact)``
+    (contact 0 knee, 1 wall): a vanishing force may hold while it rises or stays, not
+    while it falls.  Among consistent sets the larger wins; when none is consistent, the
     least violated.
     """
     best, best_violation = None, np.inf
@@ -46,16 +54,18 @@ def choose_mode(table: np.ndarray, knee_closed: bool, wall_closed: bool) -> Mode
         if (mode.knee and not knee_closed) or (mode.wall and not wall_closed):
             continue
         f_knee, f_wall, acc_knee, acc_wall = table[mode.index]
-        violations = [0.0]
-        if mode.knee:
-            violations.append(-f_knee)
-        elif knee_closed:
-            violations.append(-acc_knee)
-        if mode.wall:
-            violations.append(-f_wall)
-        elif wall_closed:
-            violations.append(-acc_wall)
-        violation = max(violations)
+        violation = 0.0
+        for contact, active, closed, force, acc in (
+            (0, mode.knee, knee_closed, f_knee, acc_knee),
+            (1, mode.wall, wall_closed, f_wall, acc_wall),
+        ):
+            if active and abs(force) <= force_tolerance and force_rate is not None:
+                if force_rate(mode, contact) < 0:  # vanishing and falling: cannot hold
+                    violation = max(violation, force_tolerance, -force)
+            elif active:
+                violation = max(violation, -force)
+            elif closed:
+                violation = max(violation, -acc)
         if violation <= 0:
             return mode
         if violation < best_violation:

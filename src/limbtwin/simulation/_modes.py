@@ -112,9 +112,9 @@ class FormFunctions:
     P: ca.SX
     modes: tuple[ModeFunctions, ...]
     contact_state: ca.Function
-    """(x, P) -> 20: ``[gap_knee, gap_wall, rate_knee, rate_wall]`` (gaps and their rates)
+    """(x, P) -> 21: ``[gap_knee, gap_wall, rate_knee, rate_wall]`` (gaps and their rates);
     then, per mode (``Mode.index`` order), ``[f_knee, f_wall, acc_knee, acc_wall]``: the
-    contact forces and gap accelerations that mode would have."""
+    contact forces and gap accelerations that mode would have; then d gap_wall / d theta1."""
     knee_lock: ca.Function
     """(x, P) -> (v+, P_knee, P_wall): plastic knee lock at theta2 = 0, foot free."""
     knee_lock_on_wall: ca.Function
@@ -216,8 +216,9 @@ def form_functions(form: str) -> FormFunctions:
         table_rows.append(ca.horzcat(f_knee, f_wall, acc_knee, acc_wall))
 
     rates = ca.vertcat(x[1], gap_wall, x[3], rate_wall)
+    table = [ca.vec(r.T) for r in table_rows]
     contact_state = ca.Function(
-        "contact_state", [x, P], [ca.vertcat(rates, *[ca.vec(r.T) for r in table_rows])], opts
+        "contact_state", [x, P], [ca.vertcat(rates, *table, G_wall[0])], opts
     )
 
     # Impacts: positions fixed, velocities jump (the model's impact maps).

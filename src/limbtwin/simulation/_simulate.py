@@ -1,21 +1,30 @@
 """The hybrid simulator: a Python mode loop around cached CasADi integrators.
 
-Smooth phases are integrated window by window (``WINDOW`` scan samples per integrator
-call).  After each window the guards of the current mode are scanned on the samples: a
-guard crossing zero downwards (a gap closing, a contact force vanishing) between two
-samples, or a dip below zero between them that the cubic Hermite interpolant of the guard
-(values and exact time derivatives at the samples) reveals, brackets an event.  The event
-time is then found by a safeguarded Newton iteration on the guard along the integrator
-solution, re-integrating from the last sample before the crossing, to ``TIME_TOLERANCE``
-(1e-12 s).  The state is taken at the end of the final bracket, where the guard has
-crossed (the gap is closed, the force is no longer positive), so that the next mode starts
-on the right side of every contact.  The event is applied (impact map, mode choice), the
-samples before and after it are recorded, and integration restarts from the event.
+Smooth phases are integrated window by window (``WINDOW`` samples per integrator call, one
+sample per output step or per millisecond, whichever is finer).  The window call also
+returns every guard of the current mode at the samples: the gap of each inactive contact
+(an impact when it closes) and the force of each active one (a release when it vanishes).
+A guard that crosses zero downwards between two samples, or whose cubic Hermite
+interpolant (values and exact rates) dips below zero between them, brackets an event.
+
+The event is then located on the integrator's *dense output*: the cubic Hermite
+interpolant of the two bracketing states and their exact derivatives (the mode's vector
+field), whose error, ~h^4/384 times the fourth derivative, is below 1e-12 for 1 ms samples.
+A safeguarded Newton iteration on the guard along it shrinks the bracket to
+``TIME_TOLERANCE`` (1e-12 s); the state is taken at the bracket's far end, where the guard
+has crossed (the gap is closed, the force no longer positive), so that the next mode starts
+on the right side of every contact.  A guard that starts at zero and rises (a rebound) is
+searched as g(t) / (t - t0), so that short bounces are found as well.
+
+The event is applied (impact map, then the mode choice by the contact forces, see
+``_contacts``), the samples just before and just after it are recorded, and integration
+restarts from the event, first to the next output time, then by windows again.
 """
 
 from __future__ import annotations
 
 import math
+import threading
 import time
 
 import numpy as np
@@ -40,6 +49,8 @@ MAX_EVENTS_PER_INSTANT = 16
 OUTPUT_BLOCK = 256
 
 KNEE, WALL = 0, 1
+_BUFFERS = threading.local()
+"""Buffered calls per thread, keyed by (form, rtol, atol): reused by later simulations."""
 _IMPACT_KIND = {KNEE: "knee_lock", WALL: "wall_impact"}
 _RELEASE_KIND = {KNEE: "knee_unlock", WALL: "wall_release"}
 
@@ -77,8 +88,8 @@ def simulate(
 
     Raises
     ------
-    ValueError : bad options, or a scenario that does not fit the leg (the foot starts
-        inside the wall).
+    ValueError : bad options, a scenario that does not fit the leg (the foot starts inside
+        the wall), or a leg whose mass matrix is singular (DESIGN.md §3: a f = b^2).
     """
     if not isinstance(leg, Leg):
         raise TypeError(f"leg must be a Leg, got {type(leg).__name__}")
@@ -93,6 +104,14 @@ def simulate(
         raise ValueError(f"max_events must be a positive integer, got {max_events!r}")
     if not (isinstance(zeno_speed, (int, float)) and zeno_speed >= 0):
         raise ValueError(f"zeno_speed must be a number >= 0 (m/s), got {zeno_speed!r}")
+    c = Coefficients.of(leg)
+    if c.a * c.f - c.b**2 <= 1e-12 * max(c.a * c.f, 1e-300):
+        raise ValueError(
+            "the leg's mass matrix is singular with the knee straight (a f = b^2: no shank "
+            "inertia about the knee, or a massless thigh with a single-point shank), so its "
+            "free-knee motion is undefined; give the shank mass away from the knee or the "
+            "thigh some mass"
+        )
     return _Simulation(
         leg, scenario, float(rtol), float(atol), max_events, float(zeno_speed), model
     ).run()
@@ -114,11 +133,13 @@ class _Simulation:
         self.P = np.concatenate([p, [self.g, wall.distance if wall else 0.0]])
         self.guard_ids = (KNEE, WALL) if wall else (KNEE,)
         scale = max(1.0, leg.total_mass * max(self.g, 1.0) * (leg.l1 + leg.l2))
-        # How close to zero a guard must be to count as zero (gaps in rad / m; forces).
+        # (value, rate) below which a guard counts as zero, per guard, inactive (a gap:
+        # rad or m) and active (a contact force, scaled by the leg's weight times length).
         self.guard_tolerance = {
-            KNEE: (GAP_TOLERANCE, 1e-10 * scale),
-            WALL: (GAP_TOLERANCE, 1e-10 * scale),
+            gid: {False: (GAP_TOLERANCE, RATE_TOLERANCE), True: (1e-10 * scale, 1e-9 * scale)}
+            for gid in (KNEE, WALL)
         }
+        self.rebounds: frozenset[int] = frozenset()
         h = scenario.output_step
         self.per_output = max(1, math.ceil(h / MAX_SCAN_STEP - 1e-9))
         self.scan_step = h / self.per_output
@@ -128,8 +149,16 @@ class _Simulation:
         self.chunks: list[tuple[np.ndarray, np.ndarray, int, bool]] = []
         self.events: list[Event] = []
         self.zeno_count = 0
-        self.stats = {"integrator_calls": 0, "root_iterations": 0, "windows": 0}
-        self._calls: dict[tuple, Buffered] = {}
+        self.stats = {
+            "integrator_calls": 0,
+            "windows": 0,
+            "root_iterations": 0,
+            "integrated_beyond_events_s": 0.0,
+        }
+        calls = getattr(_BUFFERS, "calls", None)
+        if calls is None:
+            calls = _BUFFERS.calls = {}
+        self._calls = calls.setdefault((form, rtol, atol), {})
 
     # -- integration -----------------------------------------------------------------------
     def _call(self, key, factory, *args) -> Buffered:
@@ -247,13 +276,15 @@ class _Simulation:
                 times = np.array([target])
             T = np.concatenate([[t], times])
             X = np.hstack([x[:, None], states])
-            event = self._scan(mode, T, X, values, G0[2:])
+            event = self._scan(mode, T, X, values, G0[2:], self.rebounds)
+            self.rebounds = frozenset()
             if event is None:
                 self._record_window(times, states, indices, mode)
                 t, x, n, on_grid = times[-1], states[:, -1].copy(), int(indices[-1]), True
                 continue
             t_event, x_event, guard = event
             keep = times < t_event
+            self.stats["integrated_beyond_events_s"] += float(times[-1] - t_event)
             self._record_window(times[keep], states[:, keep], indices[keep], mode)
             self._record(np.array([t_event]), x_event[None, :], mode, False)
             cause = _IMPACT_KIND[guard] if not _active(mode, guard) else _RELEASE_KIND[guard]
@@ -281,13 +312,20 @@ class _Simulation:
             )
 
     # -- events ------------------------------------------------------------------------------
-    def _scan(self, mode, T, X, values, start_rates):
+    def _scan(self, mode, T, X, values, start_rates, rebounds=frozenset()):
         """The first guard event in (T[0], T[-1]]: (t, state, guard id), or None.
 
         ``values`` (2, K): guard values at the samples X (4, K); ``start_rates``: their
-        time derivatives at the first sample.  The flow (state derivative and guard rates)
-        is evaluated only where an event may be: around a sign change or a near-zero local
-        minimum of a guard.
+        time derivatives at the first sample; ``rebounds``: contacts that have just
+        rebounded (their gap starts at zero, opening).  The flow (state derivative and
+        guard rates) is evaluated only where an event may be: around a sign change or a
+        near-zero local minimum of a guard.
+
+        A guard is *armed* (its zero crossings count) from its first sample above its
+        tolerance, from the start if it starts above it or approaches zero from above,
+        or, for a rebound, from the start (it is then searched as g(t) / (t - t0)).  A
+        guard resting at zero within rounding (a straight knee without load, a foot
+        touching the wall without force) thus raises no events of rounding noise.
         """
         best = None
         flows: dict[int, np.ndarray] = {}
@@ -301,24 +339,37 @@ class _Simulation:
             return [flows[i] for i in indices]
 
         for gid in self.guard_ids:
-            tol = self.guard_tolerance[gid][1 if _active(mode, gid) else 0]
+            tol, rate_tol = self.guard_tolerance[gid][_active(mode, gid)]
             vals = values[gid]
-            start_zero = abs(vals[0]) <= tol
+            rate = start_rates[gid]
             positive = vals > 0
-            if start_zero:
-                positive[0] = start_rates[gid] > 0
+            zero_start = gid in rebounds and not _active(mode, gid)
+            if zero_start:
+                positive[0] = True
+                armed_from = 0
+            elif vals[0] > tol or (vals[0] > 0 and rate < -rate_tol):
+                armed_from = 0
+            else:
+                above = np.nonzero(vals > tol)[0]
+                if len(above) == 0:
+                    continue
+                armed_from = int(above[0])
             crossing = np.nonzero(positive[:-1] & ~positive[1:])[0]
+            crossing = crossing[crossing >= armed_from]
             j_end = int(crossing[0]) if len(crossing) else len(vals) - 1
             if best is not None:
                 j_end = min(j_end, best[3])
             located = None
-            for j in self._dip_candidates(vals, positive, start_zero, start_rates[gid], j_end):
+            candidates = self._dip_candidates(vals, positive, zero_start, rate, j_end)
+            for j in candidates:
+                if j < armed_from:
+                    continue
                 located = self._locate(mode, gid, T, X, vals, j, "dip", flow([j, j + 1]))
                 if located is not None:
                     break
             if located is None and len(crossing) and crossing[0] <= j_end:
                 j = int(crossing[0])
-                kind = "zero-start" if (j == 0 and start_zero) else "sign"
+                kind = "zero-start" if (j == 0 and zero_start) else "sign"
                 located = self._locate(mode, gid, T, X, vals, j, kind, flow([j, j + 1]))
             if located is not None and (best is None or located[0] < best[0]):
                 best = (located[0], located[1], gid, located[2])
@@ -335,14 +386,13 @@ class _Simulation:
         if not start_zero and len(vals) > 1 and positive[0] and positive[1] and start_rate < 0:
             candidates.append(0)
         if len(vals) > 2:
-            a, b, c = vals[:-2], vals[1:-1], vals[2:]
-            curvature = a - 2 * b + c
-            with np.errstate(divide="ignore", invalid="ignore"):
-                lowest = b - (c - a) ** 2 / (8 * curvature)
-            interior = (b <= a) & (b <= c) & positive[1:-1] & positive[:-2] & positive[2:]
-            interior &= (curvature > 0) & (lowest <= 0.5 * b)
-            for i in np.nonzero(interior)[0]:
-                candidates.extend((int(i), int(i) + 1))
+            step = np.diff(vals)
+            for i in np.nonzero((step[:-1] <= 0) & (step[1:] >= 0))[0].tolist():
+                a, b, c = vals[i], vals[i + 1], vals[i + 2]
+                curvature = a - 2 * b + c
+                if b > 0 and a > 0 and c > 0 and curvature > 0:
+                    if b - (c - a) ** 2 / (8 * curvature) <= 0.5 * b:
+                        candidates.extend((i, i + 1))
         return [j for j in sorted(set(candidates)) if j < j_end]
 
     def _locate(self, mode, gid, T, X, vals, j, kind, flows):
@@ -451,8 +501,21 @@ class _Simulation:
             raise _Stop(FAILED, f"more than {MAX_EVENTS_PER_INSTANT} impacts at t = {t:.12g} s")
         knee_closed = knee_near and abs(rate_k) <= RATE_TOLERANCE
         wall_closed = wall_near and abs(rate_w) <= RATE_TOLERANCE
-        new_mode = choose_mode(state[4:].reshape(4, 4), knee_closed, wall_closed)
-        x = self._project(x, new_mode)
+
+        def force_rate(candidate: Mode, contact: int) -> float:
+            on_manifold = self._project(x, candidate, state)
+            return self._guards(candidate, on_manifold[:, None])[2 + contact, 0]
+
+        force_tolerance = self.guard_tolerance[KNEE][True][0]
+        new_mode = choose_mode(
+            state[4:20].reshape(4, 4), knee_closed, wall_closed, force_tolerance, force_rate
+        )
+        x = self._project(x, new_mode, state)
+        self.rebounds = frozenset(
+            gid
+            for gid, near, rate in ((KNEE, knee_near, rate_k), (WALL, wall_near, rate_w))
+            if touched[gid] and near and rate > RATE_TOLERANCE
+        )
         if pending:  # the last impact's result, put exactly on the new mode's constraints
             pending[-1]["after"] = x
         closed = {KNEE: knee_closed, WALL: wall_closed}
@@ -535,9 +598,11 @@ class _Simulation:
         )
         return after
 
-    def _project(self, x, mode: Mode):
-        """Put the state exactly on the new mode's constraints."""
+    def _project(self, x, mode: Mode, state):
+        """Put the state exactly on the new mode's constraints, and a closed contact that
+        the mode leaves inactive exactly at its gap's zero (``state``: contact_state)."""
         x = x.copy()
+        gap_k, gap_w, rate_k, rate_w = state[:4]
         if mode.knee:
             x[1] = 0.0
             x[3] = 0.0
@@ -546,6 +611,12 @@ class _Simulation:
         elif mode.wall:
             call = self._call(("wall_projection",), getattr, self.functions, "wall_projection")
             x = call(x, self.P)[0].ravel().copy()
+        else:
+            if abs(gap_k) <= GAP_TOLERANCE and abs(rate_k) <= RATE_TOLERANCE:
+                x[1] = max(x[1], 0.0)
+            if self.wall is not None and abs(gap_w) <= GAP_TOLERANCE:
+                if abs(rate_w) <= RATE_TOLERANCE and state[20] != 0:
+                    x[0] -= gap_w / state[20]  # the foot exactly on the wall
         return x
 
     # -- assembling the result ---------------------------------------------------------------
