@@ -278,3 +278,23 @@ def test_options_are_validated():
             simulate(SYS_H, SWING, **kwargs)
     with pytest.raises(TypeError):
         simulate(SYS_H.to_vector(), SWING)
+
+
+@pytest.mark.parametrize("knee", ["rigid", "free"])
+def test_an_elastic_impact_with_the_knee_flexed_conserves_energy(knee):
+    # A flexed knee has no stop to hold it straight, so "rigid" cannot apply: the impact
+    # is the free one (the wall's single contact), elastic, energy conserving, and it
+    # whips the shank (the knee rate jumps).
+    model = CoefficientLeg(SYS_H, G)
+    th1, th2 = 0.2, 0.5
+    wall = Wall(model.foot_x(th1, th2) + 0.05, 1.0, knee)
+    scenario = Scenario(theta1=th1, theta2=th2, omega1=3.0, omega2=0.0, duration=0.3, wall=wall)
+    tr = simulate(SYS_H, scenario)
+    impact = tr.events[0]
+    assert impact.kind == "wall_impact" and impact.state_before[1] > 0.4
+    assert model.energy(impact.state_after) == pytest.approx(
+        model.energy(impact.state_before), rel=1e-10
+    )
+    assert impact.state_after[3] > impact.state_before[3] + 10 and impact.impulse["knee"] == 0
+    ref = simulate_reference(SYS_H, scenario)
+    assert abs(ref.events[0][0] - impact.t) <= 1e-7

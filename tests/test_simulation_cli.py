@@ -1,6 +1,7 @@
 """``limbtwin simulate`` and ``limbtwin compare``, and the trajectory plot."""
 
 import json
+import os
 
 import numpy as np
 import pytest
@@ -112,3 +113,18 @@ def test_plot_overlays_several_legs():
         plot_trajectories([a, b], labels=["only one"])
     with pytest.raises(ValueError):
         plot_trajectories([])
+
+
+@pytest.mark.xfail(
+    strict=True,
+    reason="Foundation: limbtwin._toml.atomic_write_bytes writes through tempfile.mkstemp, "
+    "whose file mode 0600 survives os.replace: result files ignore the umask and are "
+    "unreadable to group and others (fix: chmod to 0o666 & ~umask before the replace)",
+)
+def test_result_files_are_created_with_the_umask_permissions(tmp_path):
+    old = os.umask(0o022)
+    try:
+        simulate(SYS_H, Scenario.default_swing(SYS_H, duration=0.05)).to_csv(tmp_path / "t.csv")
+    finally:
+        os.umask(old)
+    assert (tmp_path / "t.csv").stat().st_mode & 0o777 == 0o644

@@ -484,7 +484,7 @@ class _Simulation:
             touched[WALL] = True
         state_call = self._call(("contact_state",), getattr, self.functions, "contact_state")
         for _ in range(MAX_EVENTS_PER_INSTANT):
-            state = state_call(x, self.P)[0].ravel()
+            state = state_call(x, self.P)[0].ravel().copy()
             gap_k, gap_w, rate_k, rate_w = state[:4]
             knee_near = gap_k <= GAP_TOLERANCE
             wall_near = self.wall is not None and gap_w <= GAP_TOLERANCE
