@@ -298,3 +298,24 @@ def test_an_elastic_impact_with_the_knee_flexed_conserves_energy(knee):
     assert impact.state_after[3] > impact.state_before[3] + 10 and impact.impulse["knee"] == 0
     ref = simulate_reference(SYS_H, scenario)
     assert abs(ref.events[0][0] - impact.t) <= 1e-7
+
+
+def test_a_foot_sliding_on_the_wall_stays_on_it_and_is_only_pushed():
+    tr = run("tripping (free knee, plastic)")
+    c = coefficients(SYS_H)
+    rows = tr.mode == "wall"
+    assert rows.sum() > 20
+    th1, th2 = tr.theta[rows, 0], tr.theta[rows, 1]
+    gap = SWING.wall.distance - (SYS_H.l1 * np.sin(th1) + SYS_H.l2 * np.sin(th1 - th2))
+    assert np.abs(gap).max() <= 1e-9 and th2.min() > 0
+    # the wall's force on the foot from Newton on the whole leg (DESIGN.md §3):
+    # F_wall = e u1'' + d u2'' + k g y - F_hip; it points back (-x) and has no y part
+    w1, w2, a1, a2 = tr.omega[rows, 0], tr.omega[rows, 1], tr.alpha[rows, 0], tr.alpha[rows, 1]
+    phi = th1 - th2
+    u1, t1 = np.stack([np.sin(th1), -np.cos(th1)], 1), np.stack([np.cos(th1), np.sin(th1)], 1)
+    u2, t2 = np.stack([np.sin(phi), -np.cos(phi)], 1), np.stack([np.cos(phi), np.sin(phi)], 1)
+    acc1 = a1[:, None] * t1 - (w1**2)[:, None] * u1
+    acc2 = (a1 - a2)[:, None] * t2 - ((w1 - w2) ** 2)[:, None] * u2
+    wall_force = c["e"] * acc1 + c["d"] * acc2 + np.array([0, c["k"] * G]) - tr.F_hip[rows]
+    assert np.abs(wall_force[:, 1]).max() <= 1e-8
+    assert wall_force[:, 0].max() <= 1e-8 and wall_force[:, 0].min() < -1.0

@@ -7,13 +7,18 @@ Impacts (positions continuous, velocities jump):
 * knee lock while the foot rests on the wall: the two-contact impact (``wall_impact_free``
   with restitution 0: the foot has no normal velocity);
 * wall impact: ``wall_impact_rigid`` when the wall's ``knee = "rigid"`` and the knee is
-  locked, else ``wall_impact_free`` (the knee stop, if closed, is a second one-sided
-  contact: tripping).  Zeno guard: a rebound slower than ``zeno_speed`` becomes plastic.
+  at its stop, else ``wall_impact_free`` (the knee stop, if closed, is a second one-sided
+  contact: tripping; a flexed knee has no stop to hold it, so "rigid" cannot apply).  The
+  foot is first put exactly on the wall (theta1 moves by the located gap, ~1e-12).  Zeno
+  guard: a rebound slower than ``zeno_speed`` becomes plastic.
+
+(These live in the simulator, ``_simulate.py``; this module holds the mode choice.)
 
 Mode choice (DESIGN.md §3): among the *closed* contacts (gap 0 and no normal velocity),
 the active set is the solution of the acceleration-level complementarity problem: active
 contacts push (force >= 0), closed inactive ones do not penetrate (gap acceleration >= 0).
-With two contacts the four sets are enumerated.
+With two contacts the four sets are enumerated.  Ties (a force at zero within rounding)
+are decided by the force's rate: a vanishing force that falls cannot hold.
 """
 
 from __future__ import annotations
