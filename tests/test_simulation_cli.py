@@ -115,12 +115,6 @@ def test_plot_overlays_several_legs():
         plot_trajectories([])
 
 
-@pytest.mark.xfail(
-    strict=True,
-    reason="Foundation: limbtwin._toml.atomic_write_bytes writes through tempfile.mkstemp, "
-    "whose file mode 0600 survives os.replace: result files ignore the umask and are "
-    "unreadable to group and others (fix: chmod to 0o666 & ~umask before the replace)",
-)
 def test_result_files_are_created_with_the_umask_permissions(tmp_path):
     old = os.umask(0o022)
     try:
