@@ -217,3 +217,16 @@ def test_local_force_components_are_projections_on_the_link_frames():
     qdd0 = _vec(pm.free_acceleration([0, 0], [0, 0], p, G))
     hip0, _ = (_vec(F) for F in pm.joint_forces_local([0, 0], [0, 0], qdd0, p, G, [0, 0]))
     assert hip0 == pytest.approx([-SYS_H.total_mass * G, 0], abs=1e-12)
+
+
+def test_rigid_knee_impact_with_a_flexed_knee_is_the_wall_alone():
+    """Nothing holds a flexed knee straight: "rigid" then equals the free-knee impact, and
+    an elastic one conserves energy."""
+    pm, p = physical_model(), SYS_H.to_vector()
+    q, v = [0.4, 0.3], [2.0, 1.0]
+    rigid = [_vec(x) for x in pm.wall_impact_rigid(q, v, p, 1.0)]
+    free = [_vec(x) for x in pm.wall_impact_free(q, v, p, 1.0)]
+    for r, f in zip(rigid, free, strict=True):
+        np.testing.assert_allclose(r, f, atol=1e-14)
+    assert rigid[2] == pytest.approx([0.0])
+    assert float(pm.energy(q, rigid[0], p, G)) == pytest.approx(float(pm.energy(q, v, p, G)), rel=1e-14)

@@ -47,7 +47,8 @@ class DynamicsModel:
     unlock_indicator(q, p, g) -> free-knee flexion acceleration at theta2 = omega2 = 0;
         positive means the knee opens
     knee_lock_map(q, v, p) -> v+ (plastic knee lock, hip angular momentum conserved)
-    wall_impact_rigid(q, v, p, eps) -> (v+, P_wall, P_knee): knee held rigid (bilateral)
+    wall_impact_rigid(q, v, p, eps) -> (v+, P_wall, P_knee): a knee at its stop is held
+        rigid through the impact (bilateral, the paper's assumption); a flexed knee is free
     wall_impact_free(q, v, p, eps) -> (v+, P_wall, P_knee): knee stop one-sided (restitution
         0, in contact when theta2 <= 1e-12): the two-contact complementarity problem
     foot_position(q, p) -> r_f (2)
@@ -124,8 +125,10 @@ def _assemble(form, parameter_names, q, v, qdd, p, g, f_wall, M, h, foot, joint_
     wall_row = -J[0, :]  # the wall gap lambda - x_f opens as x_f decreases
     knee_closed = q[1] <= KNEE_CONTACT_TOLERANCE
 
+    # "rigid": a knee at its stop is held straight through the impact (bilateral); a flexed
+    # knee has nothing to hold it, so the impact is then the wall alone.
     rigid_v, rigid_P = impact_expressions(
-        M, [wall_row, knee_row], v, [eps, ca.SX(0)], [ca.SX(1), ca.SX(1)], [False, True]
+        M, [wall_row, knee_row], v, [eps, ca.SX(0)], [ca.SX(1), knee_closed], [False, True]
     )
     free_v, free_P = impact_expressions(
         M, [wall_row, knee_row], v, [eps, ca.SX(0)], [ca.SX(1), knee_closed], [False, False]
