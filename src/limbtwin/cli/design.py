@@ -9,12 +9,11 @@ verification failed, 2 bad input.
 from __future__ import annotations
 
 import io
-import json
 import sys
-from pathlib import Path
 
-from limbtwin._toml import FileFormatError, atomic_write_bytes, atomic_write_text
+from limbtwin._toml import atomic_write_bytes
 from limbtwin.cli import EXIT_FAILED, EXIT_OK
+from limbtwin.cli._common import check_solver_flags, output_directory, write_json
 from limbtwin.objectives import get_objective
 from limbtwin.problem import DesignProblem
 
@@ -35,10 +34,6 @@ def register(subparsers) -> None:
     parser.add_argument("--seed", type=int, default=None, metavar="S", help="random seed")
     parser.add_argument("--no-verify", action="store_true", help="skip the verification simulation")
     parser.set_defaults(run=run)
-
-
-def _json(document) -> str:
-    return json.dumps(document, indent=2, allow_nan=True) + "\n"
 
 
 def _summary(run) -> str:
@@ -76,15 +71,10 @@ def _summary(run) -> str:
 
 def run(args) -> int:
     problem = DesignProblem.from_toml(args.problem)
-    if args.starts is not None and args.starts < 1:
-        raise FileFormatError("--starts", f"must be >= 1, got {args.starts}")
-    if args.seed is not None and args.seed < 0:
-        raise FileFormatError("--seed", f"must be >= 0, got {args.seed}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise FileFormatError("--out", f"{out} exists and is not a directory")
+    check_solver_flags(args)
+    out = output_directory(args.out)
     result = _solve(problem, args)
-    atomic_write_text(out / "designs.json", _json(result.to_dict()))
+    write_json(out / "designs.json", result.to_dict())
     print(_summary(result))
     if not result.success:
         print(f"limbtwin design: {result.message}", file=sys.stderr)
@@ -103,7 +93,7 @@ def run(args) -> int:
         from limbtwin.design.verify import verify
 
         verification = verify(problem, best.leg)
-        atomic_write_text(out / "verification.json", _json(verification.to_dict()))
+        write_json(out / "verification.json", verification.to_dict())
         print("")
         print(
             f"verification ({verification.level}): max |dtheta| = "

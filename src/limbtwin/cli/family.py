@@ -20,11 +20,10 @@ Exit codes: 0 ok, 1 no equivalent leg within the bounds, 2 bad input.
 from __future__ import annotations
 
 import io
-import json
-from pathlib import Path
 
 from limbtwin._toml import FileFormatError, atomic_write_bytes, atomic_write_text
 from limbtwin.cli import EXIT_FAILED, EXIT_OK
+from limbtwin.cli._common import output_directory, write_json
 from limbtwin.leg import PARAMETER_NAMES, Leg
 
 
@@ -134,9 +133,7 @@ def run(args) -> int:
         raise FileFormatError("--grid", f"must be > 0, got {args.grid}")
     if not args.paper_step > 0:
         raise FileFormatError("--paper-step", f"must be > 0, got {args.paper_step}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise FileFormatError("--out", f"{out} exists and is not a directory")
+    out = output_directory(args.out)
     name, reference, match, bounds, seed = load_family_problem(args.problem)
     seed = seed if args.seed is None else args.seed
     try:
@@ -144,7 +141,7 @@ def run(args) -> int:
     except ValueError as err:
         raise FileFormatError("reference", str(err)).in_file(args.problem) from None
     if fam.empty:
-        atomic_write_text(out / "summary.json", json.dumps(fam.summary(), indent=2) + "\n")
+        write_json(out / "summary.json", fam.summary())
         print(f"limbtwin family: no equivalent leg within the bounds: {fam.message}")
         return EXIT_FAILED
     samples = args.samples if args.samples is not None else (0 if args.grid else 1000)
@@ -173,7 +170,7 @@ def run(args) -> int:
         "paper_grid_search": grid.to_dict(),
     }
     atomic_write_text(out / "family.csv", _csv(members))
-    atomic_write_text(out / "summary.json", json.dumps(summary, indent=2) + "\n")
+    write_json(out / "summary.json", summary)
     if members:
         fig = parameter_boxplots(members, reference=reference, title=f"{name}: {match} family")
         atomic_write_bytes(out / "parameters.png", _png(fig))

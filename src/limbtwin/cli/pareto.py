@@ -12,12 +12,11 @@ Exit codes: 0 front found (or collapsed to one design), 1 infeasible / an end po
 from __future__ import annotations
 
 import io
-import json
 import sys
-from pathlib import Path
 
 from limbtwin._toml import FileFormatError, atomic_write_bytes, atomic_write_text
 from limbtwin.cli import EXIT_FAILED, EXIT_OK
+from limbtwin.cli._common import check_solver_flags, output_directory, write_json
 from limbtwin.objectives import OBJECTIVES
 from limbtwin.problem import DesignProblem
 
@@ -102,18 +101,13 @@ def run(args) -> int:
     objectives = parse_objectives(args.objectives)
     if args.points < 2:
         raise FileFormatError("--points", f"must be >= 2 (the two ends), got {args.points}")
-    if args.starts is not None and args.starts < 1:
-        raise FileFormatError("--starts", f"must be >= 1, got {args.starts}")
-    if args.seed is not None and args.seed < 0:
-        raise FileFormatError("--seed", f"must be >= 0, got {args.seed}")
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise FileFormatError("--out", f"{out} exists and is not a directory")
+    check_solver_flags(args)
+    out = output_directory(args.out)
     problem = DesignProblem.from_toml(args.problem)
 
     front = pareto(problem, objectives, args.points, starts=args.starts, seed=args.seed)
     atomic_write_text(out / "front.csv", front.to_csv())
-    atomic_write_text(out / "front.json", json.dumps(front.to_dict(), indent=2) + "\n")
+    write_json(out / "front.json", front.to_dict())
     figure = plot_pareto_front(front)
     buffer = io.BytesIO()
     figure.savefig(buffer, format="png", dpi=120)

@@ -15,6 +15,7 @@ from pathlib import Path
 
 from limbtwin._toml import FileFormatError, atomic_write_bytes, read_toml
 from limbtwin.cli import EXIT_BAD_INPUT, EXIT_FAILED, EXIT_OK
+from limbtwin.cli._common import output_directory
 from limbtwin.leg import read_leg
 from limbtwin.scenario import Scenario
 
@@ -71,9 +72,7 @@ def run(args) -> int:
 
     leg, scenario = read_inputs(args.leg, args.scenario)
     check_options(args)
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise FileFormatError("--out", f"{out} exists and is not a directory")
+    out = output_directory(args.out)
     try:
         trajectory = simulate(
             leg, scenario, rtol=args.rtol, atol=args.atol, max_events=args.max_events

@@ -9,13 +9,13 @@ differences) and ``DIR/equivalent_leg.toml`` (a leg file).  Exit codes: 0 exact 
 
 from __future__ import annotations
 
-import json
 import math
 from collections.abc import Mapping
 from pathlib import Path
 
-from limbtwin._toml import FileFormatError, atomic_write_text, read_toml
+from limbtwin._toml import FileFormatError, read_toml
 from limbtwin.cli import EXIT_FAILED, EXIT_OK
+from limbtwin.cli._common import output_directory, write_json
 from limbtwin.leg import Leg, read_leg
 
 _TOP = (
@@ -158,9 +158,7 @@ def load_weights_problem(path) -> dict:
 def run(args) -> int:
     from limbtwin.weights import place_weights
 
-    out = Path(args.out)
-    if out.exists() and not out.is_dir():
-        raise FileFormatError("--out", f"{out} exists and is not a directory")
+    out = output_directory(args.out)
     problem = load_weights_problem(args.weights)
     simulate = problem["simulate"] and not args.no_simulate
     try:
@@ -186,7 +184,7 @@ def run(args) -> int:
     document = {"name": problem["name"], **result.to_dict()}
     if note:
         document["simulation_note"] = note
-    atomic_write_text(out / "weights.json", json.dumps(document, indent=2, allow_nan=True) + "\n")
+    write_json(out / "weights.json", document)
     if result.equivalent_leg is not None:
         result.equivalent_leg.to_toml(
             out / "equivalent_leg.toml", name=f"weighted: {problem['name']}"
