@@ -9,6 +9,10 @@ reference's is scipy ``solve_ivp`` (DOP853) with its events, states on the same 
 The error columns are the largest |delta theta| against a much tighter reference
 (DOP853, rtol = atol = 1e-13).
 
+With a C compiler present, the optional compiled path (``LIMBTWIN_COMPILE=1``: the same
+Functions compiled to C, see ``limbtwin.simulation._compiled``) is timed as well, in the
+same run (its one-time compilation happens in the warm-up, or comes from the disk cache).
+
 Targets (issue 3): >= 5x faster than the reference and <= 50 ms per 3 s simulation.
 ``--check`` asserts generous bounds only (limbtwin faster than the reference, <= 100 ms),
 since timings depend on the machine and its load.
@@ -19,6 +23,8 @@ since timings depend on the machine and its load.
 from __future__ import annotations
 
 import argparse
+import os
+import shutil
 import sys
 import time
 from dataclasses import replace
@@ -32,6 +38,7 @@ sys.path.insert(0, str(ROOT / "tests"))  # the independent reference lives with 
 from scipy_reference import simulate_reference  # noqa: E402
 
 from limbtwin import Leg, Scenario, Wall, simulate  # noqa: E402
+from limbtwin.simulation import _compiled  # noqa: E402
 
 SYS_H = Leg(m1a=4.0, l1a=0.2, m1b=3.5, l1b=0.2, l1=0.6, m2a=2.0, l2a=0.1, m2b=1.5, l2b=0.2, l2=0.5)
 RTOL, ATOL = 1e-10, 1e-12
@@ -58,6 +65,24 @@ def best_time(function, repeat: int) -> tuple[float, object]:
     return min(times), result
 
 
+def timed_compiled(scenario: Scenario, repeat: int):
+    """(best time, trajectory) of the compiled path, or (None, None) without a compiler."""
+    if not (os.environ.get("CC") or shutil.which("cc") or shutil.which("gcc")):
+        return None, None
+    old = os.environ.get(_compiled.ENVIRONMENT)
+    os.environ[_compiled.ENVIRONMENT] = "1"
+    try:
+        t, trajectory = best_time(lambda: simulate(SYS_H, scenario, rtol=RTOL, atol=ATOL), repeat)
+    finally:
+        if old is None:
+            del os.environ[_compiled.ENVIRONMENT]
+        else:
+            os.environ[_compiled.ENVIRONMENT] = old
+    if trajectory.stats.get("compiled") != "compiled":
+        return None, None
+    return t, trajectory
+
+
 def grid_error(theta_grid: np.ndarray, exact) -> float:
     n = min(len(theta_grid), len(exact.y))
     return float(np.abs(theta_grid[:n] - exact.y[:n, :2]).max())
@@ -77,6 +102,7 @@ def main(argv=None) -> int:
         t_ref, reference = best_time(
             lambda s=scenario: simulate_reference(SYS_H, s, rtol=RTOL, atol=ATOL), args.repeat
         )
+        t_cc, compiled = timed_compiled(scenario, args.repeat)
         exact = simulate_reference(SYS_H, scenario, rtol=1e-13, atol=1e-13)
         rows.append(
             dict(
@@ -85,6 +111,11 @@ def main(argv=None) -> int:
                 limbtwin_ms=1e3 * t_lt,
                 scipy_ms=1e3 * t_ref,
                 ratio=t_ref / t_lt,
+                compiled_ms=None if t_cc is None else 1e3 * t_cc,
+                compiled_ratio=None if t_cc is None else t_ref / t_cc,
+                compiled_error=None
+                if compiled is None
+                else grid_error(compiled.theta[compiled.on_grid], exact),
                 limbtwin_error=grid_error(trajectory.theta[trajectory.on_grid], exact),
                 scipy_error=grid_error(reference.y[:, :2], exact),
                 same_events=[e.kind for e in trajectory.events] == [k for _, k in reference.events],
@@ -102,6 +133,21 @@ def main(argv=None) -> int:
             f"{r['ratio']:>7.2f}x {r['limbtwin_error']:>12.1e} {r['scipy_error']:>10.1e} "
             f"{'yes' if r['same_events'] else 'NO':>11}"
         )
+    if all(r["compiled_ms"] is not None for r in rows):
+        print(f"compiled path ({_compiled.ENVIRONMENT}=1, same tolerances):")
+        print(f"{'contact model':<22} {'compiled ms':>11} {'speed-up':>8} {'err compiled':>12}")
+        for r in rows:
+            print(
+                f"{r['name']:<22} {r['compiled_ms']:>11.1f} {r['compiled_ratio']:>7.2f}x "
+                f"{r['compiled_error']:>12.1e}"
+            )
+        worst = min(r["compiled_ratio"] for r in rows)
+        print(
+            f"compiled: worst {max(r['compiled_ms'] for r in rows):.1f} ms, worst speed-up "
+            f"{worst:.2f}x ({'met' if worst >= 5 else 'NOT met'})"
+        )
+    else:
+        print("compiled path: not available (no C compiler)")
     worst_ms = max(r["limbtwin_ms"] for r in rows)
     worst_ratio = min(r["ratio"] for r in rows)
     print(

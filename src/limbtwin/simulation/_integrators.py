@@ -21,6 +21,7 @@ from functools import lru_cache
 import casadi as ca
 import numpy as np
 
+from limbtwin.simulation import _compiled
 from limbtwin.simulation._modes import form_functions
 
 PLUGIN = "cvodes"
@@ -33,20 +34,42 @@ PLUGIN_OPTIONS = {
 DESCRIPTION = "CasADi cvodes (Adams, functional iteration)"
 
 
-def _integrator(form: str, mode_index: int, samples: int, rtol: float, atol: float):
-    functions = form_functions(form)
+def functions_for(form: str, compiled: bool):
+    """The form's Functions: compiled ones (``_compiled``) if asked for and available."""
+    if compiled:
+        result = _compiled.functions(form)
+        if result is not None:
+            return result
+    return form_functions(form)
+
+
+def _integrator(
+    form: str, mode_index: int, samples: int, rtol: float, atol: float, compiled: bool = False
+):
+    functions = functions_for(form, compiled)
     mode = functions.modes[mode_index]
-    T = ca.SX.sym("T")
-    p = ca.vertcat(functions.P, T)
-    empty = ca.SX(0, 1)
-    dae = ca.Function(
-        "dae",
-        [ca.SX.sym("t"), functions.x, empty, p, empty],
-        [T * mode.ode, empty, empty, empty],
-        ca.dyn_in(),
-        ca.dyn_out(),
-        {"cse": True},
-    )
+    if mode.compiled_ode is not None:  # the same vector field, evaluated by compiled code
+        t, x, p = ca.MX.sym("t"), ca.MX.sym("x", 4), ca.MX.sym("p", functions.P.numel() + 1)
+        empty = ca.MX(0, 1)
+        dae = ca.Function(
+            "dae",
+            [t, x, empty, p, empty],
+            [mode.compiled_ode(x, p), empty, empty, empty],
+            ca.dyn_in(),
+            ca.dyn_out(),
+        )
+    else:
+        T = ca.SX.sym("T")
+        p = ca.vertcat(functions.P, T)
+        empty = ca.SX(0, 1)
+        dae = ca.Function(
+            "dae",
+            [ca.SX.sym("t"), functions.x, empty, p, empty],
+            [T * mode.ode, empty, empty, empty],
+            ca.dyn_in(),
+            ca.dyn_out(),
+            {"cse": True},
+        )
     grid = (np.arange(1, samples + 1) / samples).tolist()
     options = dict(PLUGIN_OPTIONS, reltol=float(rtol), abstol=float(atol))
     name = f"{form}_{mode.mode.name.replace('+', '_')}_{samples}"
@@ -54,10 +77,12 @@ def _integrator(form: str, mode_index: int, samples: int, rtol: float, atol: flo
 
 
 @lru_cache(maxsize=128)
-def window(form: str, mode_index: int, samples: int, rtol: float, atol: float) -> ca.Function:
+def window(
+    form: str, mode_index: int, samples: int, rtol: float, atol: float, compiled: bool = False
+) -> ca.Function:
     """(x0, P, T) -> (X 4 x samples, G 2 x samples guard values, G0 4 x 1 guards and rates
     at x0)."""
-    F, functions, mode = _integrator(form, mode_index, samples, rtol, atol)
+    F, functions, mode = _integrator(form, mode_index, samples, rtol, atol, compiled)
     x0 = ca.MX.sym("x0", 4)
     P = ca.MX.sym("P", functions.P.numel())
     T = ca.MX.sym("T")
@@ -70,9 +95,11 @@ def window(form: str, mode_index: int, samples: int, rtol: float, atol: float) -
 
 
 @lru_cache(maxsize=128)
-def step(form: str, mode_index: int, rtol: float, atol: float) -> ca.Function:
+def step(
+    form: str, mode_index: int, rtol: float, atol: float, compiled: bool = False
+) -> ca.Function:
     """(x0, P, T) -> (x 4 x 1 at time T, g 4 x 1 guards and rates there)."""
-    F, functions, mode = _integrator(form, mode_index, 1, rtol, atol)
+    F, functions, mode = _integrator(form, mode_index, 1, rtol, atol, compiled)
     x0 = ca.MX.sym("x0", 4)
     P = ca.MX.sym("P", functions.P.numel())
     T = ca.MX.sym("T")

@@ -92,6 +92,7 @@ class ModeFunctions:
     guard_values(x, P) -> (2x1): the first two rows of ``guards``.
     flow(x, P) -> (8x1): ``[dx/dt; guards]`` (for the dense output between samples).
     outputs(x, P) -> (13x1): the rows of :data:`OUTPUT_ROWS`.
+    compiled_ode: ``(x, [P; T]) -> T ode`` compiled (``_compiled``), or None.
     """
 
     mode: Mode
@@ -100,6 +101,7 @@ class ModeFunctions:
     guard_values: ca.Function
     flow: ca.Function
     outputs: ca.Function
+    compiled_ode: ca.Function | None = None
 
 
 @dataclass(frozen=True)

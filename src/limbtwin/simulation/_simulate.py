@@ -33,10 +33,11 @@ from limbtwin.coefficients import Coefficients
 from limbtwin.leg import Leg
 from limbtwin.model import model as dynamics_model
 from limbtwin.scenario import Scenario
+from limbtwin.simulation import _compiled
 from limbtwin.simulation._buffered import Buffered
 from limbtwin.simulation._contacts import GAP_TOLERANCE, RATE_TOLERANCE, choose_mode, column
-from limbtwin.simulation._integrators import DESCRIPTION, mapped, step, window
-from limbtwin.simulation._modes import FREE, MODES, OUTPUT_ROWS, Mode, form_functions
+from limbtwin.simulation._integrators import DESCRIPTION, functions_for, mapped, step, window
+from limbtwin.simulation._modes import FREE, MODES, OUTPUT_ROWS, Mode
 from limbtwin.trajectory import EVENT_LIMIT, FAILED, SUCCESS, ZENO, Event, Trajectory
 
 WINDOW = 200
@@ -50,7 +51,7 @@ OUTPUT_BLOCK = 256
 
 KNEE, WALL = 0, 1
 _BUFFERS = threading.local()
-"""Buffered calls per thread, keyed by (form, rtol, atol): reused by later simulations."""
+"""Buffered calls per thread, keyed by (form, rtol, atol, compiled): reused by later simulations."""
 _IMPACT_KIND = {KNEE: "knee_lock", WALL: "wall_impact"}
 _RELEASE_KIND = {KNEE: "knee_unlock", WALL: "wall_release"}
 
@@ -124,7 +125,8 @@ class _Simulation:
         self.max_events, self.zeno_speed = max_events, zeno_speed
         self.form = form
         self.model = dynamics_model(form)
-        self.functions = form_functions(form)
+        self.compiled = _compiled.requested() and _compiled.functions(form) is not None
+        self.functions = functions_for(form, self.compiled)
         p = leg.to_vector() if form == "physical" else Coefficients.of(leg).to_vector()
         self.p = p
         wall = scenario.wall
@@ -158,7 +160,7 @@ class _Simulation:
         calls = getattr(_BUFFERS, "calls", None)
         if calls is None:
             calls = _BUFFERS.calls = {}
-        self._calls = calls.setdefault((form, rtol, atol), {})
+        self._calls = calls.setdefault((form, rtol, atol, self.compiled), {})
 
     # -- integration -----------------------------------------------------------------------
     def _call(self, key, factory, *args) -> Buffered:
@@ -171,7 +173,14 @@ class _Simulation:
     def _window(self, mode: Mode, x: np.ndarray):
         """States (4, W), guard values (2, W) at the W window samples, guards (4,) at x."""
         call = self._call(
-            ("window", mode.index), window, self.form, mode.index, WINDOW, self.rtol, self.atol
+            ("window", mode.index),
+            window,
+            self.form,
+            mode.index,
+            WINDOW,
+            self.rtol,
+            self.atol,
+            self.compiled,
         )
         self.stats["integrator_calls"] += 1
         self.stats["windows"] += 1
@@ -182,7 +191,9 @@ class _Simulation:
         """State and guards (with rates) ``duration`` seconds after x."""
         if duration <= 0:
             return x.copy(), self._guards(mode, x[:, None])[:, 0]
-        call = self._call(("step", mode.index), step, self.form, mode.index, self.rtol, self.atol)
+        call = self._call(
+            ("step", mode.index), step, self.form, mode.index, self.rtol, self.atol, self.compiled
+        )
         self.stats["integrator_calls"] += 1
         x_end, g = call(x, self.P, duration)
         return x_end.ravel().copy(), g.ravel().copy()
@@ -226,7 +237,8 @@ class _Simulation:
             rtol=self.rtol,
             atol=self.atol,
             model=self.form,
-            integrator=DESCRIPTION,
+            integrator=DESCRIPTION + (", compiled" if self.compiled else ""),
+            compiled=_compiled.status(self.form) if _compiled.requested() else "not requested",
         )
         return self._trajectory(status, message)
 
