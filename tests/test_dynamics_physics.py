@@ -229,4 +229,6 @@ def test_rigid_knee_impact_with_a_flexed_knee_is_the_wall_alone():
     for r, f in zip(rigid, free, strict=True):
         np.testing.assert_allclose(r, f, atol=1e-14)
     assert rigid[2] == pytest.approx([0.0])
-    assert float(pm.energy(q, rigid[0], p, G)) == pytest.approx(float(pm.energy(q, v, p, G)), rel=1e-14)
+    assert float(pm.energy(q, rigid[0], p, G)) == pytest.approx(
+        float(pm.energy(q, v, p, G)), rel=1e-14
+    )

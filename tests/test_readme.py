@@ -10,7 +10,9 @@ README = Path("README.md").read_text()
 def _quick_start_commands():
     block = re.search(r"^##\s*Quick start\s*$(.*?)^```[^\n]*\n(.*?)^```", README, re.S | re.M)
     assert block, "README needs a '## Quick start' section with a code block"
-    return [line for line in block.group(2).splitlines() if line.strip() and not line.startswith("#")]
+    return [
+        line for line in block.group(2).splitlines() if line.strip() and not line.startswith("#")
+    ]
 
 
 def test_quick_start_has_an_install_and_main_job_and_a_test_command():
