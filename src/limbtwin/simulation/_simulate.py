@@ -190,7 +190,7 @@ class _Simulation:
     def _advance(self, mode: Mode, x: np.ndarray, duration: float):
         """State and guards (with rates) ``duration`` seconds after x."""
         if duration <= 0:
-            return x.copy(), self._guards(mode, x[:, None])[:, 0]
+            return x.copy(), self._guards(mode, x)
         call = self._call(
             ("step", mode.index), step, self.form, mode.index, self.rtol, self.atol, self.compiled
         )
@@ -205,12 +205,15 @@ class _Simulation:
         call = self._call(("flow", mode.index, K), _mapped_or_plain, fn, K)
         return call(X, self.P)[0].copy()
 
-    def _guards(self, mode: Mode, X: np.ndarray) -> np.ndarray:
-        """Guard values and rates (4, K) at the states X (4, K)."""
-        K = X.shape[1]
-        fn = self.functions.modes[mode.index].guards
-        call = self._call(("guards", mode.index, K), _mapped_or_plain, fn, K)
-        return call(X, self.P)[0].copy()
+    def _guards(self, mode: Mode, x: np.ndarray) -> np.ndarray:
+        """Guard values and rates (4,) at the state x (4,)."""
+        call = self._calls.get(("guards", mode.index))
+        if call is None:
+            call = self._call(("guards", mode.index), lambda f: f, self._mode_fn(mode).guards)
+        return call(x, self.P)[0][:, 0].copy()
+
+    def _mode_fn(self, mode: Mode):
+        return self.functions.modes[mode.index]
 
     # -- the loop ----------------------------------------------------------------------------
     def run(self) -> Trajectory:
@@ -281,7 +284,7 @@ class _Simulation:
                 if target - t <= TIME_TOLERANCE:  # next sample coincides with the event
                     n, on_grid = n_next, True
                     continue
-                G0 = self._guards(mode, x[:, None])[:, 0]
+                G0 = self._guards(mode, x)
                 x_end, g_end = self._advance(mode, x, target - t)
                 states, values = x_end[:, None], np.column_stack([G0[:2], g_end[:2]])
                 indices = np.array([n_next])
@@ -427,7 +430,7 @@ class _Simulation:
 
         def guard_at(t):
             x = state(t)
-            g = self._guards(mode, x[:, None])[:, 0]
+            g = self._guards(mode, x)
             return g[gid], g[2 + gid], x
 
         if kind == "dip":
@@ -516,7 +519,7 @@ class _Simulation:
 
         def force_rate(candidate: Mode, contact: int) -> float:
             on_manifold = self._project(x, candidate, state)
-            return self._guards(candidate, on_manifold[:, None])[2 + contact, 0]
+            return self._guards(candidate, on_manifold)[2 + contact]
 
         force_tolerance = self.guard_tolerance[KNEE][True][0]
         new_mode = choose_mode(
