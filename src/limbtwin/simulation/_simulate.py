@@ -147,8 +147,10 @@ class _Simulation:
         self.scan_step = h / self.per_output
         self.n_end = math.floor(scenario.duration / self.scan_step + 1e-9)
         self.t_end = scenario.duration
-        # recorded samples: chunks of (times, states (k, 4), mode index, on_grid)
+        # recorded samples: chunks of (times, states (4, k), mode index, on_grid)
         self.chunks: list[tuple[np.ndarray, np.ndarray, int, bool]] = []
+        self.grid = np.arange(self.n_end + 1) * self.scan_step  # = index * scan_step
+        self.window_duration = WINDOW * self.scan_step
         self.events: list[Event] = []
         self.zeno_count = 0
         self.stats = {
@@ -170,22 +172,36 @@ class _Simulation:
             call = self._calls[key] = Buffered(factory(*args))
         return call
 
-    def _window(self, mode: Mode, x: np.ndarray):
-        """States (4, W), guard values (2, W) at the W window samples, guards (4,) at x."""
-        call = self._call(
-            ("window", mode.index),
-            window,
-            self.form,
-            mode.index,
-            WINDOW,
-            self.rtol,
-            self.atol,
-            self.compiled,
-        )
-        self.stats["integrator_calls"] += 1
-        self.stats["windows"] += 1
-        X, G, G0 = call(x, self.P, WINDOW * self.scan_step)
-        return X.copy(), G.copy(), G0.ravel().copy()
+    def _window(self, mode: Mode, x: np.ndarray, t: float, n: int, count: int):
+        """A window from (t, x), t on the scan grid at index n, kept to ``count`` samples:
+        times (count+1,), states (4, count+1), guard values (2, count+1), both with the
+        start first, and the guard rates (2,) at the start."""
+        index = mode.index
+        call = self._calls.get(("window", index))
+        if call is None:
+            call = self._call(
+                ("window", index),
+                window,
+                self.form,
+                index,
+                WINDOW,
+                self.rtol,
+                self.atol,
+                self.compiled,
+            )
+        stats = self.stats
+        stats["integrator_calls"] += 1
+        stats["windows"] += 1
+        X_window, G_window, G0 = call(x, self.P, self.window_duration)
+        X = np.empty((4, count + 1))
+        X[:, 0] = x
+        X[:, 1:] = X_window[:, :count]
+        values = np.empty((2, count + 1))
+        values[:, 0] = G0[:2, 0]
+        values[:, 1:] = G_window[:, :count]
+        T = self.grid[n : n + count + 1].copy()
+        T[0] = t
+        return T, X, values, G0[2:, 0].copy()
 
     def _advance(self, mode: Mode, x: np.ndarray, duration: float):
         """State and guards (with rates) ``duration`` seconds after x."""
@@ -201,9 +217,11 @@ class _Simulation:
     def _flow(self, mode: Mode, X: np.ndarray) -> np.ndarray:
         """State derivatives and guards with rates (8, K) at the states X (4, K)."""
         K = X.shape[1]
-        fn = self.functions.modes[mode.index].flow
-        call = self._call(("flow", mode.index, K), _mapped_or_plain, fn, K)
-        return call(X, self.P)[0].copy()
+        key = ("flow", mode.index, K)
+        call = self._calls.get(key)
+        if call is None:
+            call = self._call(key, _mapped_or_plain, self._mode_fn(mode).flow, K)
+        return call(X if K > 1 else X[:, 0], self.P)[0].copy()
 
     def _guards(self, mode: Mode, x: np.ndarray) -> np.ndarray:
         """Guard values and rates (4,) at the state x (4,)."""
@@ -223,7 +241,7 @@ class _Simulation:
         try:
             self._check_initial_state(x)
             x, mode = self._resolve(0.0, x, None, None)
-            self._record(np.array([0.0]), x[None, :], mode, True)
+            self.chunks.append((np.array([0.0]), np.array(x, float)[:, None], mode.index, True))
             self._loop(x, mode)
         except _Stop as stop:
             status, message = stop.status, stop.message
@@ -268,13 +286,12 @@ class _Simulation:
     def _loop(self, x: np.ndarray, mode: Mode) -> None:
         t, n = 0.0, 0  # n: scan index of t when t lies on the scan grid
         on_grid = True
-        while t < self.t_end - TIME_TOLERANCE:
+        t_stop = self.t_end - TIME_TOLERANCE
+        while t < t_stop:
             if on_grid and n < self.n_end:
                 count = min(WINDOW, self.n_end - n)
-                X, G, G0 = self._window(mode, x)
-                states, values = X[:, :count], np.hstack([G0[:2, None], G[:, :count]])
-                indices = n + np.arange(1, count + 1)
-                times = indices * self.scan_step
+                T, X, values, start_rates = self._window(mode, x, t, n, count)
+                first = n + 1  # scan index of the first sample after the start
             else:
                 if on_grid:
                     n_next, target = n, self.t_end
@@ -286,25 +303,25 @@ class _Simulation:
                     continue
                 G0 = self._guards(mode, x)
                 x_end, g_end = self._advance(mode, x, target - t)
-                states, values = x_end[:, None], np.column_stack([G0[:2], g_end[:2]])
-                indices = np.array([n_next])
-                times = np.array([target])
-            T = np.concatenate([[t], times])
-            X = np.hstack([x[:, None], states])
-            event = self._scan(mode, T, X, values, G0[2:], self.rebounds)
+                T = np.array([t, target])
+                X = np.column_stack([x, x_end])
+                values = np.array([[G0[0], g_end[0]], [G0[1], g_end[1]]])
+                start_rates = G0[2:]
+                first, count = n_next, 1
+            event = self._scan(mode, T, X, values, start_rates, self.rebounds)
             self.rebounds = frozenset()
             if event is None:
-                self._record_window(times, states, indices, mode)
-                t, x, n, on_grid = times[-1], states[:, -1].copy(), int(indices[-1]), True
+                self._record_samples(T, X, first, count, mode)
+                t, x, n, on_grid = T[-1], X[:, -1].copy(), first + count - 1, True
                 continue
             t_event, x_event, guard = event
-            keep = times < t_event
-            self.stats["integrated_beyond_events_s"] += float(times[-1] - t_event)
-            self._record_window(times[keep], states[:, keep], indices[keep], mode)
-            self._record(np.array([t_event]), x_event[None, :], mode, False)
+            keep = int(np.searchsorted(T[1:], t_event, side="left"))  # samples before it
+            self.stats["integrated_beyond_events_s"] += float(T[-1] - t_event)
+            self._record_samples(T, X, first, keep, mode)
+            self._record_state(t_event, x_event, mode)
             cause = _IMPACT_KIND[guard] if not _active(mode, guard) else _RELEASE_KIND[guard]
             x, mode = self._resolve(t_event, x_event, mode, cause)
-            self._record(np.array([t_event]), x[None, :], mode, False)
+            self._record_state(t_event, x, mode)
             t, on_grid = t_event, False
             if len(self.events) >= self.max_events:
                 raise _Stop(
@@ -314,17 +331,25 @@ class _Simulation:
                     "for the Zeno guard to end the bouncing in time)",
                 )
 
-    def _record_window(self, times, states, indices, mode) -> None:
-        if len(times) == 0:
+    def _record_samples(self, T, X, first: int, count: int, mode: Mode) -> None:
+        """Record the samples T[1 : count + 1] (scan indices first, first + 1, ...) that lie
+        on the output grid (T and X are fresh arrays: views into them are kept)."""
+        if count <= 0:
             return
-        on_grid = (indices % self.per_output == 0) | (times >= self.t_end - TIME_TOLERANCE)
-        self._record(times[on_grid], states[:, on_grid].T, mode, True)
+        times, states = T[1 : count + 1], X[:, 1 : count + 1]
+        if self.per_output > 1:
+            indices = np.arange(first, first + count)
+            on_grid = (indices % self.per_output == 0) | (times >= self.t_end - TIME_TOLERANCE)
+            times, states = times[on_grid], states[:, on_grid]
+            if len(times) == 0:
+                return
+        self.chunks.append((times, states, mode.index, True))
 
-    def _record(self, times, states, mode: Mode, on_grid: bool) -> None:
-        if len(times):
-            self.chunks.append(
-                (np.asarray(times, float), np.array(states, float), mode.index, on_grid)
-            )
+    def _record_state(self, t: float, x: np.ndarray, mode: Mode) -> None:
+        """Record one state off the output grid (just before or after an event)."""
+        self.chunks.append(
+            (np.array([t], dtype=float), np.array(x, float)[:, None], mode.index, False)
+        )
 
     # -- events ------------------------------------------------------------------------------
     def _scan(self, mode, T, X, values, start_rates, rebounds=frozenset()):
@@ -353,62 +378,64 @@ class _Simulation:
                     flows[i] = out[:, k]
             return [flows[i] for i in indices]
 
-        for gid in self.guard_ids:
-            tol, rate_tol = self.guard_tolerance[gid][_active(mode, gid)]
-            vals = values[gid]
-            rate = start_rates[gid]
-            positive = vals > 0
-            zero_start = gid in rebounds and not _active(mode, gid)
-            if zero_start:
-                positive[0] = True
-                armed_from = 0
-            elif vals[0] > tol or (vals[0] > 0 and rate < -rate_tol):
+        guard_ids = self.guard_ids
+        V = values[: len(guard_ids)]  # guard_ids is (KNEE,) or (KNEE, WALL): rows 0, 1
+        positive = V > 0
+        zero_start = [gid in rebounds and not _active(mode, gid) for gid in guard_ids]
+        for gid in guard_ids:
+            if zero_start[gid]:
+                positive[gid, 0] = True
+        crossings = positive[:, :-1] & ~positive[:, 1:]
+        dips = _dip_candidates(V)
+        first_values = V[:, 0].tolist()
+        first_positive = positive[:, :2].tolist()
+        rates = start_rates[: len(guard_ids)].tolist()
+        last = V.shape[1] - 1
+        for gid in guard_ids:
+            active = _active(mode, gid)
+            tol, rate_tol = self.guard_tolerance[gid][active]
+            value, rate = first_values[gid], rates[gid]
+            if zero_start[gid] or value > tol or (value > 0 and rate < -rate_tol):
                 armed_from = 0
             else:
-                above = np.nonzero(vals > tol)[0]
+                above = np.flatnonzero(V[gid] > tol)
                 if len(above) == 0:
                     continue
                 armed_from = int(above[0])
-            crossing = np.nonzero(positive[:-1] & ~positive[1:])[0]
-            crossing = crossing[crossing >= armed_from]
-            j_end = int(crossing[0]) if len(crossing) else len(vals) - 1
+            row = crossings[gid, armed_from:]
+            k = int(row.argmax()) if len(row) else 0
+            crossing = k + armed_from if len(row) and row[k] else None
+            j_end = crossing if crossing is not None else last
             if best is not None:
                 j_end = min(j_end, best[3])
+            candidates = dips[gid]
+            if (
+                not zero_start[gid]
+                and last > 0
+                and first_positive[gid][0]
+                and first_positive[gid][1]
+                and rate < 0
+            ):
+                candidates = [0, *candidates]
             located = None
-            candidates = self._dip_candidates(vals, positive, zero_start, rate, j_end)
-            for j in candidates:
-                if j < armed_from:
-                    continue
-                located = self._locate(mode, gid, T, X, vals, j, "dip", flow([j, j + 1]))
-                if located is not None:
-                    break
-            if located is None and len(crossing) and crossing[0] <= j_end:
-                j = int(crossing[0])
-                kind = "zero-start" if (j == 0 and zero_start) else "sign"
-                located = self._locate(mode, gid, T, X, vals, j, kind, flow([j, j + 1]))
+            if candidates:
+                for j in sorted(set(candidates)):
+                    if j >= j_end:
+                        break
+                    if j < armed_from:
+                        continue
+                    located = self._locate(mode, gid, T, X, V[gid], j, "dip", flow([j, j + 1]))
+                    if located is not None:
+                        break
+            if located is None and crossing is not None and crossing <= j_end:
+                j = crossing
+                kind = "zero-start" if (j == 0 and zero_start[gid]) else "sign"
+                located = self._locate(mode, gid, T, X, V[gid], j, kind, flow([j, j + 1]))
             if located is not None and (best is None or located[0] < best[0]):
                 best = (located[0], located[1], gid, located[2])
         if best is None:
             return None
         return best[0], best[1], best[2]
-
-    @staticmethod
-    def _dip_candidates(vals, positive, start_zero, start_rate, j_end):
-        """Intervals j < j_end, positive at both ends, where the guard may dip to zero:
-        the first one if the guard starts falling, and both sides of every sampled local
-        minimum that a parabola through its neighbours puts near or below zero."""
-        candidates = []
-        if not start_zero and len(vals) > 1 and positive[0] and positive[1] and start_rate < 0:
-            candidates.append(0)
-        if len(vals) > 2:
-            step = np.diff(vals)
-            for i in np.nonzero((step[:-1] <= 0) & (step[1:] >= 0))[0].tolist():
-                a, b, c = vals[i], vals[i + 1], vals[i + 2]
-                curvature = a - 2 * b + c
-                if b > 0 and a > 0 and c > 0 and curvature > 0:
-                    if b - (c - a) ** 2 / (8 * curvature) <= 0.5 * b:
-                        candidates.extend((i, i + 1))
-        return [j for j in sorted(set(candidates)) if j < j_end]
 
     def _locate(self, mode, gid, T, X, vals, j, kind, flows):
         """Locate the event of guard ``gid`` in [T[j], T[j+1]] on the dense output.
@@ -418,25 +445,35 @@ class _Simulation:
         derivative: below 1e-12 for 1 ms samples of this leg).  Returns (t, state, j), or
         None for a dip that is no event.
         """
-        t_a, t_b = T[j], T[j + 1]
+        t_a, t_b = float(T[j]), float(T[j + 1])
         dt = t_b - t_a
         x_a, x_b = X[:, j], X[:, j + 1]
         f_a, f_b = flows
-        xd_a, xd_b = f_a[:4], f_b[:4]
-        r_a, r_b = f_a[6 + gid], f_b[6 + gid]
+        g_a, g_b = float(vals[j]), float(vals[j + 1])
+        r_a, r_b = float(f_a[6 + gid]), float(f_b[6 + gid])
+        # the state's Hermite data as Python floats (4 components: cheaper than numpy)
+        data = list(
+            zip(
+                x_a.tolist(),
+                (f_a[:4] * dt).tolist(),
+                x_b.tolist(),
+                (f_b[:4] * dt).tolist(),
+                strict=True,
+            )
+        )
 
         def state(t):
-            return _hermite((t - t_a) / dt, x_a, xd_a * dt, x_b, xd_b * dt)
+            return np.array(_hermite_state((t - t_a) / dt, data))
 
         def guard_at(t):
             x = state(t)
-            g = self._guards(mode, x)
+            g = self._guards(mode, x).tolist()
             return g[gid], g[2 + gid], x
 
         if kind == "dip":
             if not (r_a < 0 < r_b):
                 return None
-            s, value = _hermite_minimum(vals[j], r_a * dt, vals[j + 1], r_b * dt)
+            s, value = _hermite_minimum(g_a, r_a * dt, g_b, r_b * dt)
             if value > 0:
                 return None
             t_m = t_a + s * dt
@@ -452,9 +489,9 @@ class _Simulation:
                 ratio = g / (t - t_a)
                 return ratio, (gd - ratio) / (t - t_a), x
 
-            s = _hermite_root(0.0, r_a * dt, vals[j + 1], r_b * dt, skip_zero=True)
+            s = _hermite_root(0.0, r_a * dt, g_b, r_b * dt, skip_zero=True)
             return (*self._bracketed_newton(fn, t_a, t_b, x_b, t_a + s * dt), j)
-        s = _hermite_root(vals[j], r_a * dt, vals[j + 1], r_b * dt)
+        s = _hermite_root(g_a, r_a * dt, g_b, r_b * dt)
         return (*self._bracketed_newton(guard_at, t_a, t_b, x_b, t_a + s * dt), j)
 
     def _bracketed_newton(self, fn, lo, hi, x_hi, guess):
@@ -637,10 +674,10 @@ class _Simulation:
     # -- assembling the result ---------------------------------------------------------------
     def _trajectory(self, status: str, message: str) -> Trajectory:
         if not self.chunks:
-            x0 = self.scenario.initial_state
-            self._record(np.array([0.0]), x0[None, :], FREE, True)
+            x0 = np.array(self.scenario.initial_state, float)
+            self.chunks.append((np.array([0.0]), x0[:, None], FREE.index, True))
         times = np.concatenate([c[0] for c in self.chunks])
-        states = np.vstack([c[1] for c in self.chunks])
+        states = np.ascontiguousarray(np.hstack([c[1] for c in self.chunks]).T)
         mode_index = np.concatenate([np.full(len(c[0]), c[2]) for c in self.chunks])
         on_grid = np.concatenate([np.full(len(c[0]), c[3]) for c in self.chunks])
         outputs = np.empty((len(times), len(OUTPUT_ROWS)))
@@ -684,6 +721,29 @@ class _Simulation:
         )
 
 
+def _dip_candidates(V: np.ndarray) -> list[list[int]]:
+    """Per row of the guard values V (rows, K): the intervals on both sides of every
+    sampled local minimum, positive with its neighbours, that a parabola through them puts
+    near or below zero (may the guard dip to zero in between?)."""
+    dips: list[list[int]] = [[] for _ in range(V.shape[0])]
+    if V.shape[1] <= 2:
+        return dips
+    step = V[:, 1:] - V[:, :-1]
+    rows, cols = np.nonzero((step[:, :-1] <= 0) & (step[:, 1:] >= 0))
+    if len(rows) == 0:
+        return dips
+    a, b, c = V[rows, cols], V[rows, cols + 1], V[rows, cols + 2]
+    curvature = a - 2 * b + c
+    ok = (b > 0) & (a > 0) & (c > 0) & (curvature > 0)
+    if not ok.any():
+        return dips
+    rows, cols, a, b, c, curvature = rows[ok], cols[ok], a[ok], b[ok], c[ok], curvature[ok]
+    near = b - (c - a) ** 2 / (8 * curvature) <= 0.5 * b
+    for r, i in zip(rows[near].tolist(), cols[near].tolist(), strict=True):
+        dips[r].extend((i, i + 1))
+    return dips
+
+
 def _mapped_or_plain(function, count: int):
     return mapped(function, count) if count > 1 else function
 
@@ -708,6 +768,16 @@ def _hermite(s, g0, d0, g1, d1):
     h01 = -2 * s**3 + 3 * s**2
     h11 = s**3 - s**2
     return h00 * g0 + h10 * d0 + h01 * g1 + h11 * d1
+
+
+def _hermite_state(s, data):
+    """:func:`_hermite` per component of ``data``: (g0, d0, g1, d1) tuples of floats."""
+    s2, s3 = s**2, s**3
+    h00 = 2 * s3 - 3 * s2 + 1
+    h10 = s3 - 2 * s2 + s
+    h01 = -2 * s3 + 3 * s2
+    h11 = s3 - s2
+    return [h00 * g0 + h10 * d0 + h01 * g1 + h11 * d1 for g0, d0, g1, d1 in data]
 
 
 def _hermite_coefficients(g0, d0, g1, d1):
