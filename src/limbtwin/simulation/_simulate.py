@@ -276,6 +276,9 @@ class _Simulation:
     def _check_initial_state(self, x: np.ndarray) -> None:
         if self.wall is None:
             return
+        state_call = self._call(("contact_state",), getattr, self.functions, "contact_state")
+        if state_call(x, self.P)[0][1, 0] > 1e-6:  # the wall gap: clearly open (fast path)
+            return
         foot = column(self.model.foot_position(x[:2], self.p))
         if foot[0] > self.wall.distance + GAP_TOLERANCE:
             raise ValueError(
@@ -676,10 +679,12 @@ class _Simulation:
         if not self.chunks:
             x0 = np.array(self.scenario.initial_state, float)
             self.chunks.append((np.array([0.0]), x0[:, None], FREE.index, True))
-        times = np.concatenate([c[0] for c in self.chunks])
-        states = np.ascontiguousarray(np.hstack([c[1] for c in self.chunks]).T)
-        mode_index = np.concatenate([np.full(len(c[0]), c[2]) for c in self.chunks])
-        on_grid = np.concatenate([np.full(len(c[0]), c[3]) for c in self.chunks])
+        chunks = self.chunks
+        times = np.concatenate([c[0] for c in chunks])
+        states = np.ascontiguousarray(np.hstack([c[1] for c in chunks]).T)
+        lengths = [len(c[0]) for c in chunks]
+        mode_index = np.repeat(np.array([c[2] for c in chunks], dtype=int), lengths)
+        on_grid = np.repeat(np.array([c[3] for c in chunks], dtype=bool), lengths)
         outputs = np.empty((len(times), len(OUTPUT_ROWS)))
         for mode in MODES:
             rows = np.nonzero(mode_index == mode.index)[0]
@@ -794,21 +799,21 @@ def _hermite_root(g0, d0, g1, d1, skip_zero=False) -> float:
     if skip_zero:  # p(s) / s = c3 s^2 + c2 s + c1
         c3, c2, c1, c0 = 0.0, c3, c2, c1
 
-    def p(s):
-        return ((c3 * s + c2) * s + c1) * s + c0
-
-    lo, f_lo = 0.0, p(0.0)
+    c3, c2, c1, c0 = float(c3), float(c2), float(c1), float(c0)
+    # p(s) = ((c3 s + c2) s + c1) s + c0, evaluated inline (this is a hot loop)
+    lo, f_lo = 0.0, ((c3 * 0.0 + c2) * 0.0 + c1) * 0.0 + c0
     for k in range(1, 9):  # the first sign change on a fine grid, then bisection
         hi = k / 8
-        f_hi = p(hi)
+        f_hi = ((c3 * hi + c2) * hi + c1) * hi + c0
         if (f_lo > 0) != (f_hi > 0):
             break
         lo, f_lo = hi, f_hi
     else:
         return 0.5
+    lo_positive = f_lo > 0
     for _ in range(40):
         mid = 0.5 * (lo + hi)
-        if (p(mid) > 0) == (f_lo > 0):
+        if (((c3 * mid + c2) * mid + c1) * mid + c0 > 0) == lo_positive:
             lo = mid
         else:
             hi = mid
